@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from stig_mission.factory import drone_group, steering
-from stig_mission.inprocess import Diversity, run_inprocess
+from stig_mission.inprocess import run_inprocess
+from stig_mission.record import Diversity
 from stig_mission.scenario import ScenarioError, load_config
 from stig_signal_world.field import sample_stencil
 from stig_swarm_drone.avoidance import NoAvoidance, Orca, Stigmergy

@@ -13,6 +13,7 @@ import pytest
 from stig_mission.factory import mission_drones, supervisor
 from stig_mission.inprocess import run_inprocess
 from stig_mission.scenario import ScenarioError, load_config, mission_places
+from stig_mission.supervisor import swarm_best_of
 from stig_swarm_drone.mission import DroneReports, Mode, Phase, swarm_best
 
 SPAWN = Path(__file__).resolve().parents[1] / "scripts" / "spawn_swarm.py"
@@ -164,9 +165,11 @@ def test_swarm_best_is_the_hottest_best_first_in_drone_order():
 # ---- the supervisor --------------------------------------------------------------------------------------------
 
 def reports(n=4, mode=Mode.SEARCH, fire=False, position=None):
-    return DroneReports(np.full(n, mode), np.ones(n), np.zeros(n),
-                        np.zeros((n, 2)) if position is None else np.asarray(position, float),
-                        np.full(n, 300.0), np.full(n, fire))
+    position = np.zeros((n, 2)) if position is None else np.asarray(position, float)
+    none = np.zeros(n, dtype=np.int64)
+    return DroneReports(np.full(n, mode), np.full(n, mode not in (Mode.DOCKED, Mode.LANDED)), np.ones(n),
+                        np.zeros(n), position, position, np.full(n, 300.0), np.full(n, fire), np.zeros(n),
+                        none, none, none)
 
 
 def test_supervisor_phases_in_order():
@@ -212,6 +215,29 @@ def test_a_fire_report_after_firefighting_sends_the_swarm_back(phase_reached):
     hot.best_temperature[3] = 800.0  # a drone holds a best that is fire
     sup.update(time, hot)
     assert sup.phase == FF and not sup.land.any()
+
+
+def test_a_lost_drone_counts_for_nothing_it_still_reports():
+    sup = supervisor(config(initialisation_s=1.0, quiet_s=1.0, check_s=1.0, landing_priority=1))
+    sup.update(1.0, reports(mode=Mode.DOCKED))
+    sup.update(2.0, reports(fire=True))
+    sup.lose([2])
+    stale = reports(fire=True)
+    stale.sees_fire[:] = [False, False, True, False]  # only the lost drone still "sees" its old fire
+    sup.update(3.0, stale)
+    assert sup.phase == CHECK  # the fire is believed out: the lost drone's report does not count
+    near_first = [[30, 30], [20, 20], [1, 1], [5, 5]]
+    sup.update(4.0, reports(position=near_first))
+    assert sup.phase == LANDING
+    np.testing.assert_array_equal(sup.land, [False, False, False, True])  # the nearest is lost: the next lands
+    landed = reports(mode=Mode.LANDED, position=near_first)
+    landed.mode[2] = Mode.SEARCH  # the lost drone never lands
+    sup.update(5.0, landed)
+    assert sup.phase == Phase.LANDED
+    best = reports()
+    best.best_temperature[:] = [400.0, 700.0, 900.0, 700.0]
+    position, temperature = swarm_best_of(best, sup.lost)
+    assert temperature == 700.0  # the hottest of the drones not lost, the first in order
 
 
 # ---- configuration -----------------------------------------------------------------------------------------

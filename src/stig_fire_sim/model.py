@@ -332,30 +332,8 @@ class FireModel:
         return cells, inside.sum(axis=1)
 
     def temperature_at(self, x, y):
-        """Temperature (K) at points, bilinear between cell centres.
-
-        Within half a cell of the domain edge the edge value is held (zero
-        flux); points outside the domain read the ambient temperature.  Scalar
-        input gives a float, array input an array of the broadcast shape.
-        """
-        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-            raise ValueError("temperature_at: x and y must be finite")
-        p = self.params
-        size = p.cell_size_m
-        col = np.clip(x / size - 0.5, 0.0, self.nx - 1)
-        row = np.clip(y / size - 0.5, 0.0, self.ny - 1)
-        col0 = np.minimum(col.astype(int), max(self.nx - 2, 0))
-        row0 = np.minimum(row.astype(int), max(self.ny - 2, 0))
-        col1 = np.minimum(col0 + 1, self.nx - 1)
-        row1 = np.minimum(row0 + 1, self.ny - 1)
-        fx, fy = col - col0, row - row0
-        t = self.temperature
-        value = ((1 - fy) * ((1 - fx) * t[row0, col0] + fx * t[row0, col1])
-                 + fy * ((1 - fx) * t[row1, col0] + fx * t[row1, col1]))
-        outside = (x < 0) | (x > p.domain_width_m) | (y < 0) | (y > p.domain_height_m)
-        value = np.where(outside, p.ambient_temperature_k, value)
-        return float(value) if value.ndim == 0 else value
+        """Temperature (K) at points: field_temperature_at on this model's field."""
+        return field_temperature_at(self.params, self.temperature, x, y)
 
     def _burning_cells(self) -> np.ndarray:
         p = self.params
@@ -377,3 +355,38 @@ class FireModel:
     def is_extinguished(self) -> bool:
         """True when no cell is burning (hot cells without fuel may still re-ignite neighbours)."""
         return not self._burning_cells().any()
+
+
+def field_temperature_at(params: FireParameters, temperature: np.ndarray, x, y):
+    """Temperature (K) at points of a (ny, nx) field of these parameters'
+    grid, bilinear between cell centres: the model reads its own field with
+    it, and a drone the field it receives, to the same bits.
+
+    Within half a cell of the domain edge the edge value is held (zero
+    flux); points outside the domain read the ambient temperature.  Scalar
+    input gives a float, array input an array of the broadcast shape.
+    """
+    x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError("temperature_at: x and y must be finite")
+    p = params
+    size = p.cell_size_m
+    ny, nx = temperature.shape
+    col = np.clip(x / size - 0.5, 0.0, nx - 1)
+    row = np.clip(y / size - 0.5, 0.0, ny - 1)
+    col0 = np.minimum(col.astype(int), max(nx - 2, 0))
+    row0 = np.minimum(row.astype(int), max(ny - 2, 0))
+    col1 = np.minimum(col0 + 1, nx - 1)
+    row1 = np.minimum(row0 + 1, ny - 1)
+    fx, fy = col - col0, row - row0
+    t = temperature
+    value = ((1 - fy) * ((1 - fx) * t[row0, col0] + fx * t[row0, col1])
+             + fy * ((1 - fx) * t[row1, col0] + fx * t[row1, col1]))
+    outside = (x < 0) | (x > p.domain_width_m) | (y < 0) | (y > p.domain_height_m)
+    value = np.where(outside, p.ambient_temperature_k, value)
+    return float(value) if value.ndim == 0 else value
+
+
+def fire_results(model: FireModel) -> dict:
+    """The fire's entries in a mission's results.json."""
+    return {"fire_extinguished": model.is_extinguished(), "burning_area_m2": model.burning_area()}

@@ -14,6 +14,13 @@ Python message object costs more than the drone's whole control step. The
 layouts are those rclpy's own serializer produces (little-endian CDR, frame
 "world"); test_conversions checks both directions against it. Anything else
 arriving on these topics is rejected as malformed.
+
+The mission adds three per-tick streams, moved the same way:
+- the fire's temperature field, a sensor_msgs/Image ny x nx, 64FC1 (K), row 0
+  the southern edge, stamped with the sim time it is valid at;
+- a drone's report and a drone's command, each a std_msgs/Float64MultiArray
+  whose one dimension is labelled with its field names, comma separated
+  (REPORT_FIELDS, COMMAND_FIELDS), so `ros2 topic echo` reads as a record.
 """
 
 import math
@@ -21,9 +28,11 @@ import struct
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
 from rclpy.serialization import serialize_message
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import Image, PointField, PointCloud2
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 FRAME = "world"
 STENCIL_ENCODING = "64FC1"
@@ -47,14 +56,19 @@ def nanoseconds_tick(nanoseconds: int, freq: float) -> int:
     return round(nanoseconds * freq / NANOSECONDS)
 
 
-def stencil_message(samples: np.ndarray | None = None, stamp: Time | None = None) -> Image:
-    msg = Image(height=3, width=3, encoding=STENCIL_ENCODING, is_bigendian=0, step=3 * 8)
+def image_message(values: np.ndarray, stamp: Time | None = None) -> Image:
+    """A 64FC1 Image in frame "world" holding the (height, width) float64 values."""
+    height, width = values.shape
+    msg = Image(height=height, width=width, encoding=STENCIL_ENCODING, is_bigendian=0, step=width * 8)
     msg.header.frame_id = FRAME
     if stamp is not None:
         msg.header.stamp = stamp
-    values = np.zeros((3, 3)) if samples is None else samples
     msg.data = np.ascontiguousarray(values, dtype=np.float64).tobytes()
     return msg
+
+
+def stencil_message(samples: np.ndarray | None = None, stamp: Time | None = None) -> Image:
+    return image_message(np.zeros((3, 3)) if samples is None else samples, stamp)
 
 
 def pose_message(x: float, y: float, altitude: float, stamp: Time) -> PointStamped:
@@ -77,12 +91,34 @@ def _fixed_spans(template: bytes, variable: list[tuple[int, int]]) -> list[tuple
     return spans
 
 
-# Image(3x3, 64FC1, frame "world"): stamp, then constant fields, then the 72
-# data bytes at the end. Padding bytes (whose content is unspecified) are
-# 22-23 (after the frame string) and 43 (after is_bigendian).
-_STENCIL_TEMPLATE = serialize_message(stencil_message())
-_STENCIL_DATA_AT = len(_STENCIL_TEMPLATE) - 72
-_STENCIL_FIXED = _fixed_spans(_STENCIL_TEMPLATE, [(4, 12), (22, 24), (43, 44), (_STENCIL_DATA_AT, len(_STENCIL_TEMPLATE))])
+class ImageCodec:
+    """Serialized 64FC1 Images of one size in frame "world": stamp, then
+    constant fields, then the data bytes at the end. Padding bytes (whose
+    content is unspecified) are 22-23 (after the frame string) and 43 (after
+    is_bigendian)."""
+
+    def __init__(self, height: int, width: int):
+        self.shape = (height, width)
+        self.template = serialize_message(image_message(np.zeros(self.shape)))
+        self.data_at = len(self.template) - 8 * height * width
+        self.fixed = _fixed_spans(self.template, [(4, 12), (22, 24), (43, 44), (self.data_at, len(self.template))])
+
+    def encode(self, values: np.ndarray, nanoseconds: int) -> bytes:
+        buf = bytearray(self.template)
+        _STAMP.pack_into(buf, _STAMP_AT, *divmod(nanoseconds, NANOSECONDS))
+        buf[self.data_at:] = np.ascontiguousarray(values, dtype=np.float64).tobytes()
+        return bytes(buf)
+
+    def decode(self, raw: bytes) -> tuple[int, np.ndarray] | None:
+        """(stamp in ns, values viewing `raw`), or None if malformed."""
+        if not _matches(raw, self.template, self.fixed):
+            return None
+        sec, nanosec = _STAMP.unpack_from(raw, _STAMP_AT)
+        values = np.frombuffer(raw, dtype=np.float64, offset=self.data_at).reshape(self.shape)
+        return sec * NANOSECONDS + nanosec, values
+
+
+_STENCIL = ImageCodec(3, 3)
 # PointStamped(frame "world"): stamp, frame, padding 22-27, then x, y, z.
 _POSE_TEMPLATE = serialize_message(pose_message(0.0, 0.0, 0.0, Time()))
 _POSE_POINT_AT = len(_POSE_TEMPLATE) - 24
@@ -95,23 +131,29 @@ def _matches(raw: bytes, template: bytes, fixed) -> bool:
 
 def encode_stencil(samples: np.ndarray, nanoseconds: int) -> bytes:
     """Serialized stencil Image for (3, 3) samples stamped at `nanoseconds`."""
-    buf = bytearray(_STENCIL_TEMPLATE)
-    _STAMP.pack_into(buf, _STAMP_AT, *divmod(nanoseconds, NANOSECONDS))
-    buf[_STENCIL_DATA_AT:] = np.ascontiguousarray(samples, dtype=np.float64).tobytes()
-    return bytes(buf)
+    return _STENCIL.encode(samples, nanoseconds)
 
 
 def decode_stencil(raw: bytes) -> tuple[int, np.ndarray] | None:
     """(stamp in ns, (3, 3) samples) of a serialized stencil Image, or None if
     it is malformed, non-finite or negative (a field strength is never below 0)."""
-    if not _matches(raw, _STENCIL_TEMPLATE, _STENCIL_FIXED):
+    decoded = _STENCIL.decode(raw)
+    if decoded is None:
         return None
-    sec, nanosec = _STAMP.unpack_from(raw, _STAMP_AT)
-    samples = np.frombuffer(raw, dtype=np.float64, count=9, offset=_STENCIL_DATA_AT).reshape(3, 3)
+    samples = decoded[1]
     # min() >= 0 fails for NaN; a finite sum rules out infinities.
     if not (samples.min() >= 0.0 and math.isfinite(samples.sum())):
         return None
-    return sec * NANOSECONDS + nanosec, samples
+    return decoded
+
+
+def decode_temperature(raw: bytes, codec: ImageCodec) -> tuple[int, np.ndarray] | None:
+    """(stamp in ns, field in K) of a serialized fire field, or None if it is
+    malformed or holds a value that is not a positive finite temperature."""
+    decoded = codec.decode(raw)
+    if decoded is None or not (decoded[1].min() > 0.0 and math.isfinite(decoded[1].max())):
+        return None
+    return decoded
 
 
 def encode_pose(x: float, y: float, altitude: float, nanoseconds: int) -> bytes:
@@ -131,3 +173,111 @@ def decode_pose(raw: bytes, bound: float) -> tuple[int, float, float, float] | N
     if not all(map(math.isfinite, values)) or max(map(abs, values)) > bound:
         return None
     return (sec * NANOSECONDS + nanosec, *values)
+
+
+# Reports and commands: the fields, in order, of the one labelled dimension.
+REPORT_FIELDS = ("drone", "tick", "mode", "airborne", "battery", "water_kg", "x", "y", "best_x", "best_y", "best_k",
+                 "sees_fire", "distance_m", "water_drops", "refills", "recharges", "drop_kg")
+COMMAND_FIELDS = ("tick", "phase", "land", "swarm_best_x", "swarm_best_y", "swarm_best_k")
+
+
+def record_message(fields: tuple[str, ...], values=None) -> Float64MultiArray:
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label=",".join(fields), size=len(fields), stride=len(fields))]
+    msg.data = [0.0] * len(fields) if values is None else [float(v) for v in values]
+    return msg
+
+
+def _ceil(at: int, alignment: int) -> int:
+    return -(-at // alignment) * alignment
+
+
+class RecordCodec:
+    """Serialized Float64MultiArrays of one labelled record layout. CDR body
+    (offsets after the 4-byte encapsulation): dim count, label length, the
+    label and its NUL, padding to 4, size, stride, data_offset, data count,
+    padding to 8, the float64 values. The padding bytes are not compared."""
+
+    def __init__(self, fields: tuple[str, ...]):
+        self.fields = fields
+        self.template = serialize_message(record_message(fields))
+        label_end = 8 + len(",".join(fields)) + 1
+        count_end = _ceil(label_end, 4) + 16
+        self.data_at = len(self.template) - 8 * len(fields)
+        assert self.data_at == 4 + _ceil(count_end, 8), "unexpected Float64MultiArray layout"
+        self.fixed = _fixed_spans(self.template, [(4 + label_end, 4 + _ceil(label_end, 4)),
+                                                  (4 + count_end, self.data_at),
+                                                  (self.data_at, len(self.template))])
+
+    def encode(self, values) -> bytes:
+        return self.template[:self.data_at] + np.asarray(values, dtype=np.float64).tobytes()
+
+    def decode(self, raw: bytes) -> np.ndarray | None:
+        """The values, or None if `raw` is malformed or holds a non-finite value."""
+        if not _matches(raw, self.template, self.fixed):
+            return None
+        values = np.frombuffer(raw, dtype=np.float64, offset=self.data_at)
+        return values if math.isfinite(values.sum()) else None
+
+
+REPORT = RecordCodec(REPORT_FIELDS)
+COMMAND = RecordCodec(COMMAND_FIELDS)
+
+
+def stamp_nanoseconds(stamp: Time) -> int:
+    return stamp.sec * NANOSECONDS + stamp.nanosec
+
+
+# ---- once-a-tick mission messages (built as message objects) ----------------
+
+# Water drops of one tick: a PointCloud2 of float64 x, y (m) and mass_kg.
+DROP_FIELDS = ("x", "y", "mass_kg")
+_DROP_POINT = np.dtype([(name, "<f8") for name in DROP_FIELDS])
+
+
+def drops_message(drops: np.ndarray, stamp: Time) -> PointCloud2:
+    """The (k, 3) drops (x, y, kg) of a tick, k >= 0, stamped with its end."""
+    msg = PointCloud2(height=1, width=len(drops), is_bigendian=False, point_step=_DROP_POINT.itemsize,
+                      row_step=_DROP_POINT.itemsize * len(drops), is_dense=True)
+    msg.header.stamp, msg.header.frame_id = stamp, FRAME
+    msg.fields = [PointField(name=name, offset=8 * k, datatype=PointField.FLOAT64, count=1)
+                  for k, name in enumerate(DROP_FIELDS)]
+    msg.data = np.ascontiguousarray(drops, dtype="<f8").tobytes()
+    return msg
+
+
+def read_drops(msg: PointCloud2) -> tuple[int, np.ndarray] | None:
+    """(stamp in ns, (k, 3) drops) of a drops message, or None unless it has
+    exactly the layout drops_message writes and finite values."""
+    layout = [(f.name, f.offset, f.datatype, f.count) for f in msg.fields]
+    if (layout != [(name, 8 * k, PointField.FLOAT64, 1) for k, name in enumerate(DROP_FIELDS)]
+            or msg.height != 1 or msg.is_bigendian or msg.point_step != _DROP_POINT.itemsize
+            or len(msg.data) != msg.width * _DROP_POINT.itemsize):
+        return None
+    drops = np.frombuffer(bytes(msg.data), dtype="<f8").reshape(msg.width, 3)
+    if not np.all(np.isfinite(drops)):
+        return None
+    return stamp_nanoseconds(msg.header.stamp), drops
+
+
+# The mission phase: a DiagnosticArray stamped with the end of the tick it
+# was decided at, holding one status "mission" whose message is the phase.
+def phase_message(stamp: Time, phase: str, start_s: float, finished: bool) -> DiagnosticArray:
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp
+    msg.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name="mission", message=phase,
+                                   hardware_id="stig_mission",
+                                   values=[KeyValue(key="phase_start_s", value=repr(start_s)),
+                                           KeyValue(key="finished", value=str(finished).lower())])]
+    return msg
+
+
+def read_phase(msg: DiagnosticArray) -> tuple[int, str, bool] | None:
+    """(stamp in ns, phase name, finished) of a phase message, or None if it
+    is not one."""
+    if len(msg.status) != 1 or msg.status[0].name != "mission":
+        return None
+    values = {kv.key: kv.value for kv in msg.status[0].values}
+    if values.get("finished") not in ("true", "false"):
+        return None
+    return stamp_nanoseconds(msg.header.stamp), msg.status[0].message, values["finished"] == "true"

@@ -1,6 +1,13 @@
-"""One ROS process: nodes on one EventsExecutor, spun until done or signalled."""
+"""One ROS process: nodes on one EventsExecutor, spun until done or signalled.
 
+Processes that the spawner reads speak JSON lines on stdout (`emit`):
+{"progress": ...} while running, one {"result": ...} at the end. Logs go to
+stderr.
+"""
+
+import json
 import signal
+import sys
 from contextlib import contextmanager
 
 import rclpy
@@ -54,3 +61,8 @@ def node_process(args=None):
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown()
+
+
+def emit(kind: str, payload: dict) -> None:
+    sys.stdout.write(json.dumps({kind: payload}) + "\n")
+    sys.stdout.flush()

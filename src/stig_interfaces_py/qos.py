@@ -1,11 +1,11 @@
-"""QoS profiles of the graph's streams (all keep-last and volatile)."""
+"""QoS profiles of the graph's streams (all keep-last)."""
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 
-def _keep_last(depth: int, reliability=ReliabilityPolicy.RELIABLE) -> QoSProfile:
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
-                      durability=DurabilityPolicy.VOLATILE)
+def _keep_last(depth: int, reliability=ReliabilityPolicy.RELIABLE,
+               durability=DurabilityPolicy.VOLATILE) -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability, durability=durability)
 
 
 # The lockstep has one message in flight per drone and direction; reliable
@@ -18,10 +18,11 @@ CLOCK = _keep_last(1)
 # Best effort matches any /clock publisher, reliable or not.
 CLOCK_SUBSCRIPTION = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)
 
-# Only the newest fire field matters.
-FIELD = _keep_last(1)
+# The fire field: only the newest matters, and a drone host that joins late
+# still gets it (the fire publishes its first field before any host exists).
+FIELD = _keep_last(1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-# Every water drop counts: keep a burst of them.
-WATER_DROPS = _keep_last(100)
+# The mission phase: late joiners get the current one.
+PHASE = _keep_last(1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 METRICS = _keep_last(10)

@@ -9,10 +9,13 @@ WORLD_METRICS = "/world/metrics"
 FIRE_TEMPERATURE = "/fire/temperature"
 FIRE_STATUS = "/fire/status"
 FIRE_WATER_DROPS = "/fire/water_drops"
+MISSION_PHASE = "/mission/phase"
 
 # Relative to a drone's namespace.
 SIGNAL = "signal"
 POSE = "pose"
+REPORT = "report"  # a drone's mission status, to the supervisor
+COMMAND = "command"  # the supervisor's phase, landing command and swarm best, to one drone
 
 
 def drone_namespace(drone_id: int) -> str:

@@ -20,13 +20,15 @@ model's ground truth. Rules (times in s of simulated time):
   the temperature under them, so only a fire that reaches the dock is seen.
 - A fire report in Check, Landing or Landed sends the swarm back to
   Firefighting (a re-ignition).
+- A drone declared lost (it stopped reporting) no longer counts: not for
+  fire reports, the swarm best, the landing order, or Landed.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from stig_swarm_drone.mission import DroneReports, Mode, Phase
+from stig_swarm_drone.mission import DroneReports, Mode, Phase, swarm_best
 
 
 @dataclass(frozen=True)
@@ -51,12 +53,17 @@ class Supervisor:
         self.finished = False  # the Landed minute is over
         self._fire_reported_s = None  # last time any drone reported fire
         self._landing_order = None  # drone indices, highest priority first
+        self.lost = np.zeros(drones, dtype=bool)
+
+    def lose(self, ids) -> None:
+        self.lost[ids] = True
 
     def update(self, time_s: float, reports: DroneReports) -> None:
-        """Takes the drones' reports at `time_s`; may change the phase and
-        the landing commands."""
+        """Takes the drones' reports at `time_s` (rows of lost drones are
+        ignored); may change the phase and the landing commands."""
         rules = self.rules
-        fire = bool(np.any(reports.sees_fire | (reports.best_temperature >= rules.fire_k)))
+        present = ~self.lost
+        fire = bool(np.any((reports.sees_fire | (reports.best_temperature >= rules.fire_k)) & present))
         if fire:
             self._fire_reported_s = time_s
         elapsed = time_s - self.phase_start_s
@@ -76,7 +83,7 @@ class Supervisor:
                 # lexsort: the last key is the primary one; the stable index breaks ties by id.
                 self._landing_order = np.lexsort((np.arange(len(gap)), gap[:, 0] ** 2 + gap[:, 1] ** 2))
         elif phase == Phase.LANDING:
-            if np.all(reports.mode == Mode.LANDED):
+            if np.all((reports.mode == Mode.LANDED) | self.lost):
                 self._enter(Phase.LANDED, time_s)
         elif phase == Phase.LANDED:
             if elapsed >= rules.landed_s:
@@ -84,7 +91,7 @@ class Supervisor:
 
         self.land[:] = False
         if self.phase == Phase.LANDING:
-            order = self._landing_order
+            order = self._landing_order[present[self._landing_order]]
             up = order[reports.mode[order] != Mode.LANDED]
             self.land[order[reports.mode[order] == Mode.LANDED]] = True
             self.land[up[:rules.landing_priority]] = True
@@ -93,3 +100,8 @@ class Supervisor:
         self.phase = phase
         self.phase_start_s = time_s
         self.phases.append((phase, time_s))
+
+
+def swarm_best_of(reports: DroneReports, lost: np.ndarray) -> tuple[np.ndarray, float]:
+    """The swarm's shared best over the drones that are not lost."""
+    return swarm_best(reports.best_position, np.where(lost, -np.inf, reports.best_temperature))

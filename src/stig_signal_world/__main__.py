@@ -6,28 +6,23 @@ interrupted (SIGINT/SIGTERM). Logs go to stderr.
 """
 
 import argparse
-import json
 import sys
 import time
 
 import numpy as np
 
-from stig_interfaces_py.process import node_process
+from stig_interfaces_py.process import emit, node_process
 from stig_mission.scenario import load_child_config
 from stig_signal_world.world_node import WorldNode
 
 PROGRESS_PERIOD_S = 0.5
 
 
-def emit(kind: str, payload: dict) -> None:
-    sys.stdout.write(json.dumps({kind: payload}) + "\n")
-    sys.stdout.flush()
-
-
 def progress(node: WorldNode) -> dict:
     w = node.world
+    mission = {"phase": node.phase, "burning_area_m2": node.burning_area_m2} if node.mission else {}
     return {"tick": w.tick, "sim_time_s": w.tick / node.freq, "collisions": w.collisions.count,
-            "flying": len(w.flying), "lost": int(w.lost.sum())}
+            "flying": len(w.flying), "lost": int(w.lost.sum()), **mission}
 
 
 def main(argv=None) -> int:

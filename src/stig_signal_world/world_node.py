@@ -7,12 +7,18 @@ publish /clock and move to tick k+1. The run is therefore a pure function of
 the scenario, however the drones are spread over processes. An answer that is
 late is asked for again; a drone silent for `drone_timeout` is declared lost
 and leaves the field.
+
+On the firefighting mission every drone that is not lost gets its signal each
+tick (docked and landed drones decide too; only airborne ones emit), and a
+tick is complete only when the supervisor's /mission/phase for its end has
+come as well: the mission's end is the supervisor's to say. The world takes
+the phase and /fire/status for its progress reports only.
 """
 
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -20,7 +26,8 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Image
 
 from stig_interfaces_py import qos, topics
-from stig_interfaces_py.conversions import decode_pose, encode_stencil, nanoseconds_tick, tick_nanoseconds, tick_stamp
+from stig_interfaces_py.conversions import (decode_pose, encode_stencil, nanoseconds_tick, read_phase,
+                                            tick_nanoseconds, tick_stamp)
 from stig_mission.factory import max_ticks, signal_world
 
 PUBLISH_CHUNKS = 4
@@ -46,6 +53,11 @@ class WorldNode(Node):
         self.first_tick_wall = None  # time.time() of the first tick
         self.wall_time_s = 0.0
         self.resends = 0  # ticks at which a late answer was asked for again
+        self.mission = config["scenario"] == "firefighting"
+        self.phase = None  # the mission's, as the supervisor last said
+        self.burning_area_m2 = None  # as the fire last said
+        self._phase_tick = -1  # the tick whose end the newest phase message is stamped with
+        self._mission_finished = False
         self._tick_wall_s = 0.0  # moving average of a tick's wall time
         n = config["drones"]
         self._bound = 3.0 * config["domain_size"]
@@ -53,6 +65,7 @@ class WorldNode(Node):
         self._next_airborne = self.world.airborne.copy()
         self._pending = np.zeros(n, dtype=bool)
         self._pending_count = 0
+        self._open = False  # a tick was asked and is not complete yet
         self._asked_at = 0.0
         self._resent_at = 0.0
         self._started_wall = time.monotonic()
@@ -66,6 +79,9 @@ class WorldNode(Node):
                            for i in range(n)]
         self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, qos.CLOCK)
         self._metrics_pub = self.create_publisher(DiagnosticStatus, topics.WORLD_METRICS, qos.METRICS)
+        if self.mission:
+            self.create_subscription(DiagnosticArray, topics.MISSION_PHASE, self._on_phase, qos.PHASE)
+            self.create_subscription(DiagnosticStatus, topics.FIRE_STATUS, self._on_fire_status, qos.METRICS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._watchdog = self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog, clock=steady)
         self._pacer = self.create_timer(1.0 / self.freq, self._on_pace, clock=steady) if real_time else None
@@ -77,6 +93,8 @@ class WorldNode(Node):
                          for p, s in zip(self._signal_pubs, self._pose_subs)])
 
     def _try_start(self) -> None:
+        if self.mission and self._phase_tick < 0:
+            return  # the supervisor is not ready yet
         discovered = self._discovered()
         if not discovered.all():
             if time.monotonic() - self._started_wall < self.startup_timeout_s:
@@ -99,14 +117,16 @@ class WorldNode(Node):
         one call, so chunking changes no bit.
         """
         flying = self.world.flying
-        if self._finish_if_over(flying):
+        asked = np.flatnonzero(~self.world.lost) if self.mission else flying
+        if self._finish_if_over(asked):
             return
         stamp = tick_nanoseconds(self.world.tick, self.freq)
-        self._pending[flying] = True
-        self._pending_count = len(flying)
+        self._pending[asked] = True
+        self._pending_count = len(asked)
+        self._open = True
         self._asked_at = self._resent_at = time.monotonic()
         emitters = self.world.position[flying]
-        order = flying[self._spread_order(len(flying))]
+        order = asked[self._spread_order(len(asked))]
         for chunk in np.array_split(order, min(PUBLISH_CHUNKS, len(order))):
             samples = self.world.samples_at(chunk, emitters)
             for row, i in enumerate(chunk.tolist()):
@@ -134,20 +154,44 @@ class WorldNode(Node):
         self._next_airborne[i] = altitude > 0.0
         self._pending[i] = False
         self._pending_count -= 1
-        if self._pending_count == 0:
-            self._complete_tick()
+        self._complete_if_answered()
+
+    def _on_phase(self, msg: DiagnosticArray) -> None:
+        phase = read_phase(msg)
+        if phase is None:
+            self.get_logger().error("rejected a /mission/phase message that is not the supervisor's")
+            return
+        stamp, self.phase, self._mission_finished = phase
+        self._phase_tick = nanoseconds_tick(stamp, self.freq)
+        self._complete_if_answered()
+
+    def _on_fire_status(self, msg: DiagnosticStatus) -> None:
+        values = {kv.key: kv.value for kv in msg.values}
+        self.burning_area_m2 = float(values.get("burning_area_m2", "nan"))
+
+    def _complete_if_answered(self) -> None:
+        """Completes the tick once every drone answered and, on the mission,
+        the supervisor decided the tick's phase."""
+        if not self._open or self._pending_count or self.done:
+            return
+        if self.mission and self._phase_tick < self.world.tick + 1:
+            return
+        self._complete_tick()
 
     def _complete_tick(self) -> None:
+        self._open = False
         self._tick_wall_s += 0.1 * (time.monotonic() - self._asked_at - self._tick_wall_s)
         self.world.advance(self._next_position, self._next_airborne)
         self._publish_clock()
         if self.on_progress is not None:
             self.on_progress(self)
-        if not self.real_time:
+        if self._mission_finished:
+            self.stop()
+        elif not self.real_time:
             self._ask()
 
     def _on_pace(self) -> None:
-        if self._loop_started is not None and self._pending_count == 0 and not self.done:
+        if self._loop_started is not None and not self._open and not self.done:
             self._ask()
 
     def _on_watchdog(self) -> None:
@@ -166,7 +210,7 @@ class WorldNode(Node):
             self.world.lose(silent)
             self._pending[:] = False
             self._pending_count = 0
-            self._complete_tick()
+            self._complete_if_answered()
         elif now - self._resent_at > max(RESEND_AFTER_S, 4.0 * self._tick_wall_s):
             # Large swarms take longer per tick: ask again only when an
             # answer is late by the tick's own measure.
@@ -175,8 +219,8 @@ class WorldNode(Node):
             for i in np.flatnonzero(self._pending):
                 self._signal_pubs[i].publish(self._signals[i])
 
-    def _finish_if_over(self, flying: np.ndarray) -> bool:
-        if len(flying) and self.world.tick < self.last_tick:
+    def _finish_if_over(self, asked: np.ndarray) -> bool:
+        if len(asked) and self.world.tick < self.last_tick:
             return False
         self.stop()
         return True
@@ -203,4 +247,5 @@ class WorldNode(Node):
 
     def summary(self) -> dict:
         wall = self.wall_time_s if self.done else time.perf_counter() - (self._loop_started or time.perf_counter())
-        return {**self.world.summary(self.freq, wall, completed=self.world.finished), "resends": self.resends}
+        completed = self._mission_finished if self.mission else self.world.finished
+        return {**self.world.summary(self.freq, wall, completed=completed), "resends": self.resends}

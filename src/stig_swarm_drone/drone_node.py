@@ -87,6 +87,10 @@ class DroneHost:
         self._expected = 0  # signals the current batch waits for
         self._last_arrival = 0.0
 
+    @property
+    def all_nodes(self) -> list[Node]:
+        return self.nodes
+
     def submit(self, row: int, tick: int, samples: np.ndarray) -> None:
         if not self.drones.airborne[row]:
             return  # landed: it no longer flies

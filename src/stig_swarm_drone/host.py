@@ -13,6 +13,7 @@ import sys
 from stig_interfaces_py.process import node_process
 from stig_mission.scenario import load_child_config
 from stig_swarm_drone.drone_node import DroneHost
+from stig_swarm_drone.mission_node import MissionHost
 
 
 def drone_range(text: str) -> range:
@@ -41,8 +42,8 @@ def main(argv=None) -> int:
         return 2
 
     with node_process() as process:
-        host = DroneHost(config, args.drones)
-        for node in host.nodes:
+        host = (MissionHost if config["scenario"] == "firefighting" else DroneHost)(config, args.drones)
+        for node in host.all_nodes:
             process.add(node)
         process.spin(after_each=host.flush_if_stalled)
     return 0

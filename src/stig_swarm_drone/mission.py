@@ -86,13 +86,25 @@ def spread_points(indices, seed: int, size: float, margin: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class DroneReports:
-    """What drones tell the supervisor, one row per drone."""
+    """What drones tell the supervisor, one row per drone: their state after
+    a tick's decision, and their running totals."""
     mode: np.ndarray  # Mode values
+    airborne: np.ndarray
     battery: np.ndarray  # fraction of a full charge
     water_kg: np.ndarray
     position: np.ndarray  # (n, 2) m, the drone's own
+    best_position: np.ndarray  # (n, 2) m, of its own best experience
     best_temperature: np.ndarray  # K, of its own best experience
     sees_fire: np.ndarray  # the temperature under it is at least fire_k
+    distance_m: np.ndarray  # flown so far
+    water_drops: np.ndarray  # drops poured so far
+    refills: np.ndarray
+    recharges: np.ndarray
+
+
+# The swarm best before any drone has read a temperature: colder than fire,
+# so no drone is drawn to its (unused) position.
+NO_SWARM_BEST = (np.zeros(2), 0.0)
 
 
 class MissionDrones(DroneGroup):
@@ -236,9 +248,11 @@ class MissionDrones(DroneGroup):
             self.dock)  # recharging, landing, and on the ground
 
     def reports(self) -> DroneReports:
-        return DroneReports(self.mode.copy(), self.battery_m / self.rules.battery_range_m, self.water_kg.copy(),
-                            self.position.copy(), self.best_temperature.copy(),
-                            self.temperature >= self.rules.fire_k)
+        return DroneReports(self.mode.copy(), self.airborne.copy(), self.battery_m / self.rules.battery_range_m,
+                            self.water_kg.copy(), self.position.copy(), self.best_position.copy(),
+                            self.best_temperature.copy(), self.temperature >= self.rules.fire_k,
+                            self.distance_m.copy(), self.water_drops.copy(), self.refills.copy(),
+                            self.recharges.copy())
 
 
 def swarm_best(best_position: np.ndarray, best_temperature: np.ndarray) -> tuple[np.ndarray, float]:
