@@ -2,7 +2,8 @@
 """Reproduce the paper's Table 1: python scripts/reproduce_table1.py --output DIR
 
 Runs each (v, f) row of Table 1 on the firefighting mission in its own
-spawn_swarm.py process, two at a time, and writes DIR/table1.csv,
+spawn_swarm.py process, two at a time (one at a time with --engine ros, whose
+graph takes both cores and shares the ROS domain), and writes DIR/table1.csv,
 DIR/table1.md and DIR/c_over_t.png; each run's own folder is under DIR/runs/.
 A run that fails is reported; the others still run. Instead of Table 1:
 
@@ -33,7 +34,7 @@ from stig_swarm_drone.avoidance import METHODS
 
 PROG = "reproduce_table1.py"
 SPAWN = Path(__file__).resolve().parent / "spawn_swarm.py"
-CONCURRENT_ROWS = 2  # the machine's cores
+CONCURRENT_ROWS = {"inprocess": 2, "ros": 1}  # the machine's cores; one ROS graph per domain at a time
 COMPARISON_HEADING = ("Collision avoidance compared (C collisions, T mission duration; spread: mean distance of the "
                       "airborne drones to their centroid and area: fraction of 5 m cells flown over, both during "
                       "the firefighting phase)")
@@ -77,11 +78,12 @@ def run_one(run: Run, args, scenario: Path | str, folder: Path) -> tuple[Measure
     return from_results(run, json.loads((folder / "results.json").read_text())), wall
 
 
-def run_sweep(runs: list[Run], args, scenario: Path | str, output: Path, name: str) -> tuple[list[Measured], list]:
-    """The runs, CONCURRENT_ROWS at a time, in separate processes; their rows
+def run_sweep(runs: list[Run], args, scenario: Path | str, output: Path, name: str,
+              at_a_time: int) -> tuple[list[Measured], list]:
+    """The runs, `at_a_time` at once, in separate processes; their rows
     and wall times in the order of `runs`."""
     done = {}
-    with ThreadPoolExecutor(CONCURRENT_ROWS) as pool, \
+    with ThreadPoolExecutor(at_a_time) as pool, \
             tqdm(total=len(runs), unit="run", desc=name, file=sys.stderr) as bar:
         futures = {pool.submit(run_one, run, args, scenario, output / "runs" / name / run.folder): run
                    for run in runs}
@@ -96,7 +98,7 @@ def run_sweep(runs: list[Run], args, scenario: Path | str, output: Path, name: s
     return [done[run][0] for run in runs], [done[run][1] for run in runs]
 
 
-def table1_report(rows: list[Measured], walls: list[float], sweep_wall: float, command: str) -> str:
+def table1_report(rows: list[Measured], walls: list[float], sweep_wall: float, at_a_time: int, command: str) -> str:
     """table1.md: the stigmergic rows against the paper's."""
     fit, paper_fit = fit_rows(rows), fit_paper()
     lines = [markdown_table(rows), "",
@@ -107,13 +109,13 @@ def table1_report(rows: list[Measured], walls: list[float], sweep_wall: float, c
              "Expected behaviour:", "", "```", checks_text(trend_checks(rows)).rstrip(), "```", ""]
     lines += [f"- row {row.id} failed: {row.error}" for row in rows if row.C is None]
     per_row = ", ".join(f"row {row.id} {wall:.0f} s" for row, wall in zip(rows, walls))
-    lines += [f"Wall time of the sweep: {sweep_wall:.0f} s, {CONCURRENT_ROWS} rows at a time ({per_row}).", "",
+    lines += [f"Wall time of the sweep: {sweep_wall:.0f} s, {at_a_time} rows at a time ({per_row}).", "",
               f"Made by: `{command}`", ""]
     return "\n".join(lines)
 
 
-def write_table1(rows, walls, sweep_wall, command, output: Path) -> None:
-    text = table1_report(rows, walls, sweep_wall, command)
+def write_table1(rows, walls, sweep_wall, at_a_time, command, output: Path) -> None:
+    text = table1_report(rows, walls, sweep_wall, at_a_time, command)
     write_csv(rows, output / "table1.csv")
     (output / "table1.md").write_text(text)
     ran = [row for row in rows if row.C is not None]
@@ -127,15 +129,15 @@ def write_table1(rows, walls, sweep_wall, command, output: Path) -> None:
     print("written: " + ", ".join(map(str, written)))
 
 
-def write_comparison(rows, sweep_wall, command, output: Path) -> None:
+def write_comparison(rows, sweep_wall, at_a_time, command, output: Path) -> None:
     text = f"{COMPARISON_HEADING}\n\n{comparison_markdown(rows, METHODS)}\n" \
-           f"Wall time: {sweep_wall:.0f} s for {len(rows)} runs, {CONCURRENT_ROWS} at a time.\n\nMade by: `{command}`\n"
+           f"Wall time: {sweep_wall:.0f} s for {len(rows)} runs, {at_a_time} at a time.\n\nMade by: `{command}`\n"
     write_comparison_csv(rows, output / "comparison.csv")
     (output / "comparison.md").write_text(text)
     print(f"\n{text}\nwritten: {output / 'comparison.csv'}, {output / 'comparison.md'}")
 
 
-def write_grid(rows, sweep_wall, command, output: Path) -> None:
+def write_grid(rows, sweep_wall, at_a_time, command, output: Path) -> None:
     with open(output / "grid.csv", "w", newline="") as out:
         writer = csv.writer(out)
         writer.writerow(("v", "f", "f_over_v", "C", "T", "C_over_T"))
@@ -154,13 +156,13 @@ def write_grid(rows, sweep_wall, command, output: Path) -> None:
         "```", "",
         f"The paper's untested claim, zero collisions at (v, f) = (20, 100): C = {claim.C} "
         f"({'holds' if claim.C == 0 else 'does not hold'}).", "",
-        f"Wall time: {sweep_wall:.0f} s for {len(rows)} runs, {CONCURRENT_ROWS} at a time.", "",
+        f"Wall time: {sweep_wall:.0f} s for {len(rows)} runs, {at_a_time} at a time.", "",
         f"Made by: `{command}`", ""])
     (output / "grid.md").write_text(text)
     print(f"\n{text}\nwritten: {output / 'grid.csv'}, {output / 'grid.md'}, {output / 'grid_c_over_t.png'}")
 
 
-def write_seeds(rows, seeds, sweep_wall, command, output: Path) -> None:
+def write_seeds(rows, seeds, sweep_wall, at_a_time, command, output: Path) -> None:
     stats = seed_statistics(rows)
     with open(output / "seeds.csv", "w", newline="") as out:
         writer = csv.DictWriter(out, list(stats[0]) if stats else ["id"])
@@ -171,7 +173,7 @@ def write_seeds(rows, seeds, sweep_wall, command, output: Path) -> None:
         seeds_markdown(stats), "Expected behaviour, on the means:", "", "```",
         checks_text(trend_checks(mean_rows(stats))).rstrip(), "```", "",
         *[f"- row {r.id} seed {r.seed} failed: {r.error}" for r in rows if r.C is None],
-        f"Wall time: {sweep_wall:.0f} s for {len(rows)} runs, {CONCURRENT_ROWS} at a time.", "",
+        f"Wall time: {sweep_wall:.0f} s for {len(rows)} runs, {at_a_time} at a time.", "",
         f"Made by: `{command}`", ""])
     (output / "seeds.md").write_text(text)
     print(f"\n{text}\nwritten: {output / 'seeds.csv'}, {output / 'seeds.md'}")
@@ -207,17 +209,18 @@ def main(argv=None) -> int:
     else:
         runs, name = [Run(i, PAPER[i].v, PAPER[i].f) for i in ids], "table1"
     started = time.monotonic()
-    rows, walls = run_sweep(runs, args, scenario, output, name)
+    at_a_time = CONCURRENT_ROWS[args.engine]
+    rows, walls = run_sweep(runs, args, scenario, output, name, at_a_time)
     sweep_wall = time.monotonic() - started
     command = " ".join(["python", f"scripts/{PROG}", *(argv if argv is not None else sys.argv[1:])])
     if args.grid:
-        write_grid(rows, sweep_wall, command, output)
+        write_grid(rows, sweep_wall, at_a_time, command, output)
     elif args.compare:
-        write_comparison(rows, sweep_wall, command, output)
+        write_comparison(rows, sweep_wall, at_a_time, command, output)
     elif args.stochastic:
-        write_seeds(rows, args.seeds, sweep_wall, command, output)
+        write_seeds(rows, args.seeds, sweep_wall, at_a_time, command, output)
     else:
-        write_table1(rows, walls, sweep_wall, command, output)
+        write_table1(rows, walls, sweep_wall, at_a_time, command, output)
     return 1 if any(row.C is None for row in rows) else 0
 
 

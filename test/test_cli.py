@@ -64,7 +64,8 @@ def test_bad_input_exits_2_with_one_error_line(tmp_path, make_args, named):
 
 def run_small(tmp_path, name):
     output = tmp_path / name
-    proc = spawn("--engine", "inprocess", "-n", 8, "--max-sim-time", 20, "--output", output, cwd=tmp_path)
+    proc = spawn("--scenario", "crossing", "--engine", "inprocess", "-n", 8, "--max-sim-time", 20, "--output", output,
+                 cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     return json.loads((output / "results.json").read_text()), output
@@ -111,7 +112,8 @@ def test_a_run_leaves_a_rosbag2_recording_of_every_drone(tmp_path):
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
-    proc = spawn("--engine", "inprocess", "-n", "4", "--max-sim-time", "3", "--output", tmp_path / "run", cwd=tmp_path)
+    proc = spawn("--scenario", "crossing", "--engine", "inprocess", "-n", "4", "--max-sim-time", "3", "--output",
+                 tmp_path / "run", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     trajectory = np.load(tmp_path / "run" / "trajectory.npy")
     store = get_typestore(Stores.ROS2_JAZZY)

@@ -1,4 +1,5 @@
-"""Raw CDR codecs of the two hot-path messages, checked against rclpy's serializer; tick stamps."""
+"""Raw CDR codecs of the lockstep's messages, checked against rclpy's serializer; tick stamps; the
+mission's once-a-tick messages."""
 
 from fractions import Fraction
 
@@ -6,12 +7,16 @@ import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import Image, PointCloud2
+from std_msgs.msg import Float64MultiArray
 
-from stig_interfaces_py.conversions import (NANOSECONDS, decode_pose, decode_stencil, encode_pose, encode_stencil,
-                                            nanoseconds_tick, pose_message, stencil_message,
-                                            tick_nanoseconds, tick_stamp)
+from stig_interfaces_py.conversions import (COMMAND, COMMAND_FIELDS, NANOSECONDS, REPORT, REPORT_FIELDS, ImageCodec,
+                                            decode_pose, decode_stencil, decode_temperature, drops_message,
+                                            encode_pose, encode_stencil, image_message, nanoseconds_tick,
+                                            phase_message, pose_message, read_drops, read_phase, record_message,
+                                            stencil_message, tick_nanoseconds, tick_stamp)
 
 BOUND = 1000.0
 STAMPS = [0, 1, 33_333_333, NANOSECONDS, 12 * NANOSECONDS + 999_999_999, 3_333_366_666_667]
@@ -237,3 +242,71 @@ def test_stencil_rejects_a_changed_fixed_byte(at):
     raw = bytearray(encode_stencil(samples(5), 0))
     raw[at] ^= 0x01
     assert decode_stencil(bytes(raw)) is None
+
+
+# ---- the mission's streams -------------------------------------------------------------------------------
+
+def test_fire_field_round_trip_matches_rclpy_and_rejects_what_is_not_kelvin():
+    codec = ImageCodec(200, 200)
+    field = np.random.default_rng(1).uniform(290.0, 1200.0, (200, 200))
+    raw = codec.encode(field, 3_333_366_666_667)
+    assert same_but_padding(raw, serialize_message(image_message(field, time_of(3_333_366_666_667))), STENCIL_PADDING)
+    stamp, values = decode_temperature(raw, codec)
+    assert stamp == 3_333_366_666_667 and np.array_equal(values, field)
+    for bad in (np.nan, np.inf, 0.0, -5.0):
+        spoilt = field.copy()
+        spoilt[7, 9] = bad
+        assert decode_temperature(codec.encode(spoilt, 0), codec) is None
+    assert decode_temperature(encode_stencil(samples(), 0), codec) is None  # another size
+
+
+@pytest.mark.parametrize("codec, fields", [(REPORT, REPORT_FIELDS), (COMMAND, COMMAND_FIELDS)])
+def test_records_round_trip_match_rclpy_and_are_labelled(codec, fields):
+    values = np.random.default_rng(2).uniform(-50.0, 900.0, len(fields))
+    raw = codec.encode(values)
+    padding = [at for start, stop in _padding(codec) for at in range(start, stop)]
+    assert padding  # after the label, and before the 8-aligned data
+    assert same_but_padding(raw, serialize_message(record_message(fields, values)), padding)
+    np.testing.assert_array_equal(codec.decode(raw), values)
+    msg = deserialize_message(raw, Float64MultiArray)
+    assert msg.layout.dim[0].label.split(",") == list(fields)
+    assert list(msg.data) == values.tolist()
+
+
+def test_records_reject_non_finite_values_other_layouts_and_ignore_padding():
+    values = np.arange(len(REPORT_FIELDS), dtype=float)
+    spoilt = values.copy()
+    spoilt[4] = np.nan
+    assert REPORT.decode(REPORT.encode(spoilt)) is None
+    assert REPORT.decode(COMMAND.encode(np.zeros(len(COMMAND_FIELDS)))) is None
+    relabelled = record_message(tuple(reversed(REPORT_FIELDS)), values)
+    assert REPORT.decode(serialize_message(relabelled)) is None
+    padded = bytearray(REPORT.encode(values))
+    for start, stop in _padding(REPORT):
+        padded[start:stop] = b"\xff" * (stop - start)
+    np.testing.assert_array_equal(REPORT.decode(bytes(padded)), values)
+
+
+def _padding(codec):
+    """The spans the codec does not compare, other than the data."""
+    fixed = [(a, b) for a, b, _ in codec.fixed]
+    return [(b, a2) for (_, b), (a2, _) in zip(fixed, fixed[1:])] + [(fixed[-1][1], codec.data_at)]
+
+
+def test_drops_round_trip_and_reject_other_layouts_and_non_finite_values():
+    drops = np.array([[10.0, 20.0, 1.0], [30.5, 40.25, 2.0]])
+    stamp, decoded = read_drops(deserialize_message(serialize_message(drops_message(drops, tick_stamp(7, 30.0))),
+                                                    PointCloud2))
+    assert nanoseconds_tick(stamp, 30.0) == 7 and np.array_equal(decoded, drops)
+    assert read_drops(drops_message(np.zeros((0, 3)), Time()))[1].shape == (0, 3)  # a tick without drops
+    assert read_drops(drops_message(np.array([[np.nan, 1.0, 1.0]]), Time())) is None
+    other = drops_message(drops, Time())
+    other.fields[2].name = "z"
+    assert read_drops(other) is None
+
+
+def test_phase_messages_round_trip_and_others_are_not_phases():
+    stamp, phase, finished = read_phase(phase_message(tick_stamp(90, 30.0), "landing", 41.2, False))
+    assert (nanoseconds_tick(stamp, 30.0), phase, finished) == (90, "landing", False)
+    assert read_phase(phase_message(Time(), "landed", 1.0, True))[2] is True
+    assert read_phase(DiagnosticArray()) is None

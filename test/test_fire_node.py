@@ -1,21 +1,22 @@
-"""In-process tests of the fire node: sim-time publishing and water drops."""
+"""The fire node in its lockstep, in process: fields on sim time, water drops
+that change the next field, rejected drops, repeats, and the same fields as
+the model stepped alone."""
 
 import time
 
 import numpy as np
 import pytest
 import rclpy
-from builtin_interfaces.msg import Time as TimeMsg
-from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PointStamped
-from rclpy.executors import SingleThreadedExecutor
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Image
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.experimental import EventsExecutor
+from sensor_msgs.msg import Image, PointCloud2
 
 from stig_fire_sim.fire_node import FireNode
-from stig_fire_sim.model import FireParameters
-from stig_interfaces_py import qos
-from stig_interfaces_py.topics import CLOCK, FIRE_STATUS, FIRE_TEMPERATURE, FIRE_WATER_DROPS
+from stig_interfaces_py import qos, topics
+from stig_interfaces_py.conversions import (ImageCodec, decode_temperature, drops_message, nanoseconds_tick,
+                                            phase_message, tick_stamp)
+from stig_mission.factory import fire_model
+from stig_mission.scenario import load_config
 
 ROS_DOMAIN = 51
 
@@ -24,17 +25,29 @@ IGNITION = (70.0, 70.0)
 
 
 @pytest.fixture
-def graph(ros_context):
-    """A fire node and a test node on a private context, spun by one executor."""
+def config():
+    return load_config("firefighting", {"fire": {"ignition_points_m": [list(IGNITION)]}})
+
+
+@pytest.fixture
+def graph(ros_context, config):
+    """A fire node and a probe in the supervisor's place, on one executor,
+    after discovery both ways."""
     context = ros_context
     fire = probe = executor = None
     try:
-        fire = FireNode(FireParameters(ignition_points_m=(IGNITION,)), context=context)
+        fire = FireNode(config, context=context)
         probe = rclpy.create_node("fire_probe", context=context)
-        executor = SingleThreadedExecutor(context=context)
+        executor = EventsExecutor(context=context)
         executor.add_node(fire)
         executor.add_node(probe)
-        yield fire, probe, executor
+        fields, statuses = [], []
+        drops = probe.create_publisher(PointCloud2, topics.FIRE_WATER_DROPS, qos.LOCKSTEP)
+        phase = probe.create_publisher(DiagnosticArray, topics.MISSION_PHASE, qos.PHASE)
+        probe.create_subscription(Image, topics.FIRE_TEMPERATURE, fields.append, qos.FIELD, raw=True)
+        probe.create_subscription(DiagnosticStatus, topics.FIRE_STATUS, statuses.append, qos.METRICS)
+        assert spin_until(executor, lambda: drops.get_subscription_count() == 1 and fields), "discovery failed"
+        yield fire, executor, drops, phase, fields, statuses
     finally:
         if executor is not None:
             executor.shutdown()
@@ -52,96 +65,78 @@ def spin_until(executor, condition, timeout_s=DEADLINE_S):
     return condition()
 
 
-def clock_msg(sec, nanosec=0):
-    return Clock(clock=TimeMsg(sec=sec, nanosec=nanosec))
+def decoded(raw):
+    stamp, values = decode_temperature(raw, ImageCodec(200, 200))
+    return nanoseconds_tick(stamp, 30.0), values
 
 
-def wired(fire, probe, executor):
-    """Publishers/subscriptions of the probe, after discovery both ways."""
-    images, statuses = [], []
-    clock_pub = probe.create_publisher(Clock, CLOCK, qos.CLOCK)
-    drop_pub = probe.create_publisher(PointStamped, FIRE_WATER_DROPS, qos.WATER_DROPS)
-    probe.create_subscription(Image, FIRE_TEMPERATURE, images.append, qos.FIELD)
-    probe.create_subscription(DiagnosticStatus, FIRE_STATUS, statuses.append, qos.FIELD)
-    assert spin_until(executor, lambda: (
-        fire.count_subscribers(CLOCK) >= 1 and clock_pub.get_subscription_count() >= 1
-        and drop_pub.get_subscription_count() == 1
-        and fire.count_subscribers(FIRE_TEMPERATURE) == 1 and fire.count_subscribers(FIRE_STATUS) == 1
-        and probe.count_publishers(FIRE_TEMPERATURE) == 1)), "discovery did not complete"
-    return clock_pub, drop_pub, images, statuses
+def pour(graph, tick, drops=np.zeros((0, 3))):
+    """The drops of tick - 1, stamped tick / f; returns the field that answers them."""
+    fire, executor, drops_pub, _, fields, _ = graph
+    count = len(fields)
+    drops_pub.publish(drops_message(np.asarray(drops, dtype=float), tick_stamp(tick, 30.0)))
+    assert spin_until(executor, lambda: len(fields) > count), f"no field after the drops of tick {tick - 1}"
+    return decoded(fields[-1])
 
 
-def publish_clock_until_image(executor, clock_pub, images, sec, nanosec=0):
-    """Publish one sim time until an image with that stamp arrives (/clock is best effort)."""
-    def stamped():
-        return any(m.header.stamp.sec == sec and m.header.stamp.nanosec == nanosec for m in images)
-    deadline = time.monotonic() + DEADLINE_S
-    while time.monotonic() < deadline and not stamped():
-        clock_pub.publish(clock_msg(sec, nanosec))
-        spin_until(executor, stamped, timeout_s=0.3)
-    assert stamped(), f"no image stamped {sec}.{nanosec:09d}"
-    return next(m for m in images if m.header.stamp.sec == sec and m.header.stamp.nanosec == nanosec)
-
-
-def field(image):
-    return np.frombuffer(bytes(image.data), dtype=np.float32).reshape(image.height, image.width)
-
-
-def test_publishes_field_on_sim_time(graph):
-    fire, probe, executor = graph
-    clock_pub, _, images, statuses = wired(fire, probe, executor)
-
-    image = publish_clock_until_image(executor, clock_pub, images, sec=5)
-
-    assert (image.height, image.width) == (fire.model.ny, fire.model.nx) == (200, 200)
-    assert image.encoding == "32FC1"
-    assert image.step == 4 * image.width
-    assert image.header.frame_id == "world"
-    temperature = field(image)
+def test_publishes_the_field_of_each_tick_on_sim_time_as_float64_kelvin(graph):
+    fire, executor, _, _, fields, statuses = graph
+    tick, first = decoded(fields[0])
+    assert tick == 1  # it starts with the field the drones read at tick 0
+    assert first.shape == (fire.model.ny, fire.model.nx) == (200, 200)
     # Row 0 is the south edge: the ignition at (70, 70) m is row 139, column 139.
     row, col = int(IGNITION[1] / 0.5), int(IGNITION[0] / 0.5)
-    assert temperature[row, col] == pytest.approx(1000.0)
-    assert temperature[0, 0] == pytest.approx(300.0)
-    assert spin_until(executor, lambda: statuses)
+    assert first[row, col] > 900.0 and first[0, 0] == pytest.approx(300.0)
+    for k in range(1, 16):
+        assert pour(graph, k)[0] == k + 1
+    assert spin_until(executor, lambda: statuses)  # 2 Hz of sim time: every 15th tick
     values = {kv.key: kv.value for kv in statuses[-1].values}
-    assert statuses[-1].name == "fire"
+    assert statuses[-1].name == "fire" and values["extinguished"] == "false"
     assert set(values) == {"burning_area_m2", "fuel_left", "hottest_x", "hottest_y", "hottest_k", "extinguished"}
-    assert values["extinguished"] == "false"
 
 
-def test_water_drop_cools_next_field(graph):
-    fire, probe, executor = graph
-    clock_pub, drop_pub, images, _ = wired(fire, probe, executor)
-    before = field(publish_clock_until_image(executor, clock_pub, images, sec=5))
-
-    drop = PointStamped()
-    drop.header.frame_id = "world"
-    drop.point.x, drop.point.y, drop.point.z = IGNITION[0], IGNITION[1], 20.0
-    drop_pub.publish(drop)
-    bad = PointStamped()
-    bad.point.x, bad.point.y, bad.point.z = 150.0, 50.0, 5.0
-    drop_pub.publish(bad)
-    assert spin_until(executor, lambda: fire.model.moisture.sum() > 0.0), "water drop not applied"
-
-    after = field(publish_clock_until_image(executor, clock_pub, images, sec=5, nanosec=500_000_000))
+def test_the_fields_are_the_models_stepped_alone_and_water_cools_the_next_one(graph, config):
+    alone = fire_model(config)
+    alone.step(1 / 30)
     row, col = int(IGNITION[1] / 0.5), int(IGNITION[0] / 0.5)
-    assert after[row, col] < before[row, col] - 300.0
-    assert after[row, col] < 400.0
-    # The drop outside the domain was rejected: all water lies within 1 m of the ignition point.
-    wet_rows, wet_cols = np.nonzero(fire.model.moisture)
-    assert np.all(np.hypot((wet_cols + 0.5) * 0.5 - IGNITION[0], (wet_rows + 0.5) * 0.5 - IGNITION[1]) <= 1.0)
+    mission = config["mission"]
+    before = None
+    for k in range(1, 6):
+        water = k == 4  # the drops of tick 3, poured on the field of tick 4
+        if water:
+            alone.pour_water(IGNITION[0], IGNITION[1], 20.0, mission["drop_radius_m"], mission["water_temperature_k"])
+        alone.step(1 / 30)
+        tick, field = pour(graph, k, [[IGNITION[0], IGNITION[1], 20.0]] if water else np.zeros((0, 3)))
+        assert tick == k + 1 and np.array_equal(field, alone.temperature)
+        if water:
+            assert field[row, col] < before[row, col] - 300.0
+        before = field
 
 
-def test_the_field_at_a_sim_time_does_not_depend_on_which_clock_messages_arrived(ros_context):
-    every_tick = FireNode(FireParameters(ignition_points_m=(IGNITION,)), context=ros_context)
-    sparse = FireNode(FireParameters(ignition_points_m=(IGNITION,)), context=ros_context)
-    try:
-        for k in range(0, 301):  # 10 s at 30 Hz
-            every_tick.advance_to(k / 30)
-        for t in (0.0, 0.7, 3.33, 9.99, 10.0):
-            sparse.advance_to(t)
-        assert np.array_equal(every_tick.model.temperature, sparse.model.temperature)
-        assert np.array_equal(every_tick.model.fuel, sparse.model.fuel)
-    finally:
-        every_tick.destroy_node()
-        sparse.destroy_node()
+@pytest.mark.parametrize("bad", [[[np.nan, 50.0, 1.0]], [[150.0, 50.0, 1.0]], [[50.0, 50.0, -1.0]]])
+def test_rejects_drops_that_are_not_finite_inside_and_positive(graph, bad):
+    fire, executor, drops_pub, _, fields, _ = graph
+    count = len(fields)
+    drops_pub.publish(drops_message(np.array(bad), tick_stamp(1, 30.0)))
+    assert not spin_until(executor, lambda: len(fields) > count, timeout_s=0.5)
+    assert fire.tick == 1 and not fire.model.moisture.any()
+    assert pour(graph, 1)[0] == 2  # the good message of that tick still steps it
+
+
+def test_a_repeated_drops_message_gets_the_newest_field_again(graph):
+    fire, executor, drops_pub, _, fields, _ = graph
+    pour(graph, 1)
+    again = pour(graph, 1)
+    assert again[0] == 2 and fire.tick == 2
+
+
+def test_stops_after_the_drops_of_the_tick_the_mission_finished(graph):
+    fire, executor, drops_pub, phase_pub, fields, _ = graph
+    pour(graph, 1)
+    phase_pub.publish(phase_message(tick_stamp(3, 30.0), "landed", 1.0, True))  # finished at the end of tick 2
+    assert spin_until(executor, lambda: fire.final_tick == 3)
+    pour(graph, 2)
+    assert not fire.done  # the drops of tick 2 are still to come
+    drops_pub.publish(drops_message(np.zeros((0, 3)), tick_stamp(3, 30.0)))
+    assert spin_until(executor, lambda: fire.done)
+    assert fire.poured_tick == 3 and fire.tick == 3  # poured, and not stepped beyond

@@ -315,13 +315,3 @@ def test_small_mission_is_deterministic(small_runs):
     _, first, second = small_runs
     for key in ("collisions", "mission_duration_s", "trajectory_digest", "water_drops", "phases"):
         assert first[key] == second[key], key
-
-
-def test_the_ros_engine_refuses_the_mission_for_now(tmp_path):
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="81")
-    proc = subprocess.run([sys.executable, str(SPAWN), "--scenario", "firefighting", "--engine", "ros"], cwd=tmp_path,
-                          env=env, capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == [
-        "spawn_swarm.py: error: the firefighting scenario runs on --engine inprocess only, for now"]
-    assert not (tmp_path / "runs").exists()

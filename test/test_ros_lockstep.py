@@ -1,13 +1,9 @@
 """The lockstep through real rclpy nodes in one process: world and drone
 nodes on a private context, driven by an EventsExecutor with bounded waits."""
 
-import time
-
 import numpy as np
-import pytest
-import rclpy
 from geometry_msgs.msg import PointStamped
-from rclpy.experimental import EventsExecutor
+from ros_graph import graph  # noqa: F401 (a fixture)
 from sensor_msgs.msg import Image
 
 from stig_interfaces_py import qos, topics
@@ -16,69 +12,12 @@ from stig_mission.factory import drone_group
 from stig_mission.inprocess import run_inprocess
 from stig_mission.scenario import load_config
 from stig_signal_world.world_node import WorldNode
-from stig_swarm_drone.drone_node import DroneHost
 
 ROS_DOMAIN = 71
 
 
 def small_config(**overrides):
     return load_config("crossing", {"drones": 6, "max_sim_time": 40.0, **overrides})
-
-
-class Graph:
-    """Nodes on one executor; everything made is destroyed in teardown."""
-
-    def __init__(self, context):
-        self.context = context
-        self.executor = EventsExecutor(context=context)
-        self.nodes = []
-        self.hosts = []
-
-    def add(self, node):
-        self.nodes.append(node)
-        self.executor.add_node(node)
-        return node
-
-    def node(self, name):
-        return self.add(rclpy.create_node(name, context=self.context))
-
-    def host(self, config, ids):
-        host = DroneHost(config, ids, context=self.context)
-        self.hosts.append(host)
-        for node in host.nodes:
-            self.add(node)
-        return host
-
-    def spin_until(self, condition, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            assert time.monotonic() < deadline, "timed out"
-            self.spin_once()
-
-    def spin_once(self):
-        self.executor.spin_once(timeout_sec=0.01)
-        for host in self.hosts:
-            host.flush_if_stalled()
-
-    def spin_for(self, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.spin_once()
-
-    def destroy(self):
-        for node in self.nodes:
-            self.executor.remove_node(node)
-            node.destroy_node()
-        self.executor.shutdown()
-
-
-@pytest.fixture
-def graph(ros_context):
-    g = Graph(ros_context)
-    try:
-        yield g
-    finally:
-        g.destroy()
 
 
 def probe_drone(graph, drone_id):

@@ -1,6 +1,6 @@
 """The whole graph as a user starts it: scripts/spawn_swarm.py with separate
-world and drone host processes. Every process started here is reaped, also
-when a test fails."""
+world, drone host, and (on the mission) supervisor and fire processes. Every
+process started here is reaped, also when a test fails."""
 
 import json
 import os
@@ -11,6 +11,10 @@ import time
 from pathlib import Path
 
 import pytest
+from test_mission import SMALL
+
+from stig_mission.inprocess import run_inprocess
+from stig_mission.scenario import load_config
 
 ROS_DOMAIN = 72
 SPAWN = Path(__file__).resolve().parents[1] / "scripts" / "spawn_swarm.py"
@@ -74,7 +78,7 @@ def wait_for_children(proc, count, timeout_s=30.0) -> list[int]:
 
 
 def test_process_split_changes_nothing_and_matches_the_inprocess_engine(spawn, tmp_path):
-    args = ("-n", "12", "--speed", "10", "--freq", "30", "--max-sim-time", "40")
+    args = ("--scenario", "crossing", "-n", "12", "--speed", "10", "--freq", "30", "--max-sim-time", "40")
     runs = {}
     for name, extra in (("p1", ("--processes", "1")), ("p4", ("--processes", "4")), ("inprocess", ("--engine", "inprocess"))):
         proc = spawn(tmp_path / name, *args, *extra)
@@ -87,7 +91,8 @@ def test_process_split_changes_nothing_and_matches_the_inprocess_engine(spawn, t
 
 
 def test_a_killed_drone_host_loses_its_drones_and_the_run_still_ends(spawn, tmp_path):
-    proc = spawn(tmp_path, "-n", "10", "--processes", "2", "--speed", "2", "--max-sim-time", "6", "--real-time")
+    proc = spawn(tmp_path, "--scenario", "crossing", "-n", "10", "--processes", "2", "--speed", "2", "--max-sim-time",
+                 "6", "--real-time")
     kids = wait_for_children(proc, 3)
     victim = next(pid for pid in kids if "--drones 5-9" in cmdline(pid))
     time.sleep(2.0)  # mid-run: the run lasts 6 s of wall time
@@ -97,6 +102,43 @@ def test_a_killed_drone_host_loses_its_drones_and_the_run_still_ends(spawn, tmp_
     run = results(tmp_path)
     assert run["lost_drones"] == [5, 6, 7, 8, 9]
     assert run["sim_time_s"] == pytest.approx(6.0) and not run["interrupted"]
+    assert not any(alive(pid) for pid in kids)
+
+
+@pytest.fixture(scope="module")
+def small_mission(tmp_path_factory):
+    path = tmp_path_factory.mktemp("mission") / "small.yaml"
+    path.write_text(SMALL)
+    return path
+
+
+def test_the_small_mission_in_processes_reaches_landed_and_matches_the_inprocess_engine(spawn, tmp_path,
+                                                                                       small_mission):
+    proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "2")
+    out, err = proc.communicate(timeout=180)
+    assert proc.returncode == 0, err
+    run, reference = results(tmp_path), run_inprocess(load_config(str(small_mission)))
+    assert run["completed"] and run["fire_extinguished"] and run["phases"][-1]["phase"] == "landed"
+    for key in (*RUN_KEYS, "phases", "water_drops", "per_drone", "burning_area_m2"):
+        assert run[key] == reference[key], key
+    assert "collisions C = " in out and "phases: initialisation 0.0 s, firefighting 3.0 s" in out
+    assert (tmp_path / "mission.png").stat().st_size > 0 and not (tmp_path / "snapshots.npz").exists()
+    assert {"world.log", "supervisor.log", "fire.log", "host_0.log", "host_1.log"} <= \
+        {p.name for p in (tmp_path / "logs").iterdir()}
+
+
+def test_a_drone_host_killed_mid_mission_loses_its_drones_and_the_mission_still_ends(spawn, tmp_path,
+                                                                                    small_mission):
+    proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "2")
+    kids = wait_for_children(proc, 5)
+    victim = next(pid for pid in kids if "--drones 5-9" in cmdline(pid))
+    time.sleep(3.0)  # the mission lasts about 10 s of wall time
+    os.kill(victim, signal.SIGKILL)
+    out, err = proc.communicate(timeout=180)
+    assert proc.returncode == 0, err
+    run = results(tmp_path)
+    assert run["lost_drones"] == [5, 6, 7, 8, 9]
+    assert run["completed"] and run["landed"] == 5 and run["phases"][-1]["phase"] == "landed"
     assert not any(alive(pid) for pid in kids)
 
 
@@ -111,6 +153,7 @@ def test_a_signal_stops_every_process_and_keeps_the_results_so_far(spawn, tmp_pa
     run = results(tmp_path)
     assert run["interrupted"] and not run["completed"]
     assert 0 < run["ticks"] < 60 * 30
+    assert run["phases"][0]["phase"] == "initialisation" and "fire_extinguished" in run  # the mission's so far
     assert "Traceback" not in err
     assert not any(alive(pid) for pid in kids)
 
@@ -122,11 +165,16 @@ def test_the_graph_shows_plain_ros_topics_and_one_node_per_drone(spawn, tmp_path
     proc = spawn(tmp_path, "-n", "5", "--processes", "2", "--max-sim-time", "30", "--real-time")
     probe = rclpy.create_node("graph_probe", context=ros_context)
     try:
-        expected = {"/clock": "rosgraph_msgs/msg/Clock", "/world/metrics": "diagnostic_msgs/msg/DiagnosticStatus"}
+        expected = {"/clock": "rosgraph_msgs/msg/Clock", "/world/metrics": "diagnostic_msgs/msg/DiagnosticStatus",
+                    "/mission/phase": "diagnostic_msgs/msg/DiagnosticArray",
+                    "/fire/temperature": "sensor_msgs/msg/Image", "/fire/status": "diagnostic_msgs/msg/DiagnosticStatus",
+                    "/fire/water_drops": "sensor_msgs/msg/PointCloud2"}
         for i in range(5):
             expected[f"/drone_{i:03d}/signal"] = "sensor_msgs/msg/Image"
             expected[f"/drone_{i:03d}/pose"] = "geometry_msgs/msg/PointStamped"
-        expected_nodes = {"/world"} | {f"/drone_{i:03d}/drone" for i in range(5)}
+            expected[f"/drone_{i:03d}/report"] = "std_msgs/msg/Float64MultiArray"
+            expected[f"/drone_{i:03d}/command"] = "std_msgs/msg/Float64MultiArray"
+        expected_nodes = {"/world", "/supervisor", "/fire"} | {f"/drone_{i:03d}/drone" for i in range(5)}
         deadline = time.monotonic() + 30.0
         while True:
             topics = dict(probe.get_topic_names_and_types())

@@ -122,16 +122,19 @@ def test_a_reduced_sweep_writes_the_table_plot_and_checks(tmp_path):
 
 
 def test_a_failing_row_is_reported_and_the_others_still_run(tmp_path):
+    """Through the ROS graph: the stigmergic row runs; the baselines refuse --engine ros."""
     scenario = tmp_path / "short.yaml"
-    scenario.write_text(SHORT_MISSION.replace("12.0", "1.0"))
-    proc = reproduce("--drones", 4, "--scenario", scenario, "--rows", "2,3", "--engine", "ros",
+    scenario.write_text(SHORT_MISSION.replace("12.0", "2.0"))
+    proc = reproduce("--drones", 4, "--scenario", scenario, "--rows", "2", "--compare", "--engine", "ros",
                      "--output", tmp_path / "out", cwd=tmp_path)
     assert proc.returncode == 1
-    assert "row 2 failed: exit 2: spawn_swarm.py: error: the firefighting scenario runs on --engine inprocess" \
-        in proc.stdout
-    assert "row 3 failed" in proc.stdout
-    rows = list(csv.DictReader(open(tmp_path / "out" / "table1.csv")))
-    assert [r["C"] for r in rows] == ["", ""]
+    for method in ("none", "orca"):
+        assert f"{method}, v = 10, f = 30, seed 0: FAILED (exit 2: spawn_swarm.py: error: collision avoidance " \
+               f"'{method}' runs on --engine inprocess only)" in proc.stderr
+    rows = {r["method"]: r for r in csv.DictReader(open(tmp_path / "out" / "comparison.csv"))}
+    assert rows["none"]["C"] == rows["orca"]["C"] == ""
+    assert float(rows["stigmergy"]["T"]) == pytest.approx(2.0) and int(rows["stigmergy"]["C"]) >= 0
+    assert "1 at a time" in (tmp_path / "out" / "comparison.md").read_text()
 
 
 @pytest.mark.parametrize("args, named", [

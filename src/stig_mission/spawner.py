@@ -26,7 +26,8 @@ from tqdm import tqdm
 
 import stig_interfaces_py
 from stig_mission.inprocess import run_inprocess
-from stig_mission.plots import plot_trajectories
+from stig_mission.plots import plot_mission, plot_trajectories
+from stig_mission.record import load_snapshots
 from stig_mission.recording import write_recording
 from stig_mission.scenario import ScenarioError, load_config, save_config, shipped_scenarios
 from stig_swarm_drone.avoidance import METHODS
@@ -37,6 +38,7 @@ SHM = Path("/dev/shm")
 TRAJECTORY = "trajectory.npy"
 RECORDING = "recording"
 MISSION_PICTURE = "mission.png"
+SNAPSHOTS = "snapshots.npz"
 FASTDDS_PROFILE = Path(stig_interfaces_py.__file__).parent / "fastdds_profile.xml"
 _PR_SET_PDEATHSIG = 1
 
@@ -46,8 +48,8 @@ def parse_args(argv):
     p.add_argument("-n", "--drones", type=int, help="number of drones N (scenario default: 100)")
     p.add_argument("--speed", type=float, help="cruise speed v, m/s")
     p.add_argument("--freq", type=float, help="signal sampling and control frequency f, Hz")
-    p.add_argument("--scenario", default="crossing",
-                   help=f"shipped scenario ({', '.join(shipped_scenarios())}) or a YAML file (default: crossing)")
+    p.add_argument("--scenario", default="firefighting",
+                   help=f"shipped scenario ({', '.join(shipped_scenarios())}) or a YAML file (default: firefighting)")
     p.add_argument("--processes", type=int, help="drone host processes (default: one per 50 drones, at most 4)")
     p.add_argument("--engine", choices=("ros", "inprocess"), default="ros",
                    help="ros: the distributed graph (default); inprocess: all drones in one numpy loop")
@@ -163,74 +165,113 @@ def remove_stale_shm(before: set[str]) -> None:
 
 
 def run_ros(config: dict, args, output: Path, launch_time: float, received: list) -> dict:
+    """Starts the graph's processes, follows the world, and gathers the
+    results of the processes that report one (world; on the mission also the
+    supervisor and the fire)."""
     config_file = output / "scenario.yaml"
     logs = output / "logs"
     logs.mkdir(exist_ok=True)
-    env = child_environment()
     shm_before = shm_files()
-    popen = dict(env=env, start_new_session=True, preexec_fn=_die_with_parent)
-    world_cmd = [sys.executable, "-m", "stig_signal_world", "--config", str(config_file),
-                 "--trajectory", str(output / TRAJECTORY)]
-    if args.real_time:
-        world_cmd.append("--real-time")
-    with open(logs / "world.log", "w") as world_log:
-        world = subprocess.Popen(world_cmd, stdout=subprocess.PIPE, stderr=world_log, text=True, **popen)
+    popen = dict(env=child_environment(), start_new_session=True, preexec_fn=_die_with_parent)
+    config_arg = ["--config", str(config_file)]
+
+    lines = queue.Queue()
+
+    def start_reporting(name: str, module: str, *extra: str) -> subprocess.Popen:
+        """A child that speaks JSON lines on stdout, read into `lines`."""
+        with open(logs / f"{name}.log", "w") as log:
+            proc = subprocess.Popen([sys.executable, "-m", module, *config_arg, *extra], stdout=subprocess.PIPE,
+                                    stderr=log, text=True, **popen)
+
+        def read():
+            for line in proc.stdout:
+                lines.put((name, line))
+            lines.put((name, None))
+
+        threading.Thread(target=read, daemon=True).start()
+        return proc
+
+    reporting = {"world": start_reporting("world", "stig_signal_world", "--trajectory", str(output / TRAJECTORY),
+                                          *(["--real-time"] if args.real_time else []))}
+    if config["scenario"] == "firefighting":
+        reporting["supervisor"] = start_reporting("supervisor", "stig_mission.supervisor_node",
+                                                  "--snapshots", str(output / SNAPSHOTS))
+        reporting["fire"] = start_reporting("fire", "stig_fire_sim")
     hosts = []
     processes = args.processes or default_processes(config["drones"])
     for k, ids in enumerate(split_drones(config["drones"], processes)):
         with open(logs / f"host_{k}.log", "w") as host_log:
-            cmd = [sys.executable, "-m", "stig_swarm_drone.host", "--config", str(config_file),
-                   "--drones", f"{ids.start}-{ids.stop - 1}"]
+            cmd = [sys.executable, "-m", "stig_swarm_drone.host", *config_arg, "--drones", f"{ids.start}-{ids.stop - 1}"]
             hosts.append((ids, subprocess.Popen(cmd, stdout=host_log, stderr=subprocess.STDOUT, **popen)))
 
-    lines = queue.Queue()
-
-    def read_world():
-        for line in world.stdout:
-            lines.put(line)
-        lines.put(None)
-
-    threading.Thread(target=read_world, daemon=True).start()
     progress = Progress(config)
-    result, forwarded, reported_exit = None, False, set()
+    results, failure, reported_exit = {}, None, set()
+    asked_to_stop = set()
+
+    def ask_to_stop(names) -> None:
+        """SIGTERM: each reporting child answers with its results so far."""
+        for name in names:
+            if name not in asked_to_stop and reporting[name].poll() is None:
+                reporting[name].send_signal(signal.SIGTERM)
+            asked_to_stop.add(name)
+
+    world_done_at = None
     try:
-        while True:
-            if received and not forwarded:
-                world.send_signal(signal.SIGTERM)  # the world answers with its interim result
-                forwarded = True
+        while len(results) < len(reporting):
+            if received or failure:
+                ask_to_stop(reporting)
+            elif world_done_at is not None and time.monotonic() - world_done_at > CHILD_STOP_TIMEOUT_S:
+                ask_to_stop(set(reporting) - set(results))  # they missed the end; take what they have
             try:
-                line = lines.get(timeout=0.2)
+                name, line = lines.get(timeout=0.2)
             except queue.Empty:
-                line = ""
-            if line is None:
-                break
-            if line:
+                name, line = None, ""
+            if line is None:  # a reporting child closed its stdout
+                if name not in results:
+                    failure = failure or (f"the {name} process exited with status {reporting[name].wait()} before "
+                                          f"reporting a result; see {logs / (name + '.log')}")
+                    results[name] = None
+            elif line:
                 message = json.loads(line)
                 if "progress" in message:
                     p = message["progress"]
-                    progress.update(p["sim_time_s"], p["collisions"], p["flying"], p["lost"])
+                    mission = (f"{p['phase']}, burning {p['burning_area_m2'] or 0:.0f} m^2"
+                               if p.get("phase") else "")
+                    progress.update(p["sim_time_s"], p["collisions"], p["flying"], p["lost"], mission)
                 else:
-                    result = message["result"]
-                    break
+                    results[name] = message["result"]
+                    if name == "world":
+                        world_done_at = time.monotonic()
             for ids, host in hosts:
                 if host.poll() is not None and host.pid not in reported_exit:
                     reported_exit.add(host.pid)
                     tqdm.write(f"{PROG}: drone host {host.pid} (drones {ids.start}-{ids.stop - 1}) exited with "
-                               f"status {host.returncode}; the world declares its drones lost", file=sys.stderr)
+                               f"status {host.returncode}; its drones will be declared lost", file=sys.stderr)
     finally:
         progress.close()
-        peak_rss = {"world": peak_rss_mb(world.pid), "hosts": [peak_rss_mb(h.pid) for _, h in hosts]}
+        peak_rss = {name: peak_rss_mb(proc.pid) for name, proc in reporting.items()}
+        peak_rss["hosts"] = [peak_rss_mb(h.pid) for _, h in hosts]
         for _, host in hosts:
             stop_process(host)
-        stop_process(world)
+        for proc in reporting.values():
+            stop_process(proc)
         remove_stale_shm(shm_before)
+    result = results.get("world")
     if result is None:
-        raise RuntimeError(f"the world process exited with status {world.returncode} before reporting a result; "
-                           f"see {logs / 'world.log'}")
+        raise RuntimeError(failure)
     first_tick = result.pop("first_tick_epoch")
     result["startup_s"] = None if first_tick is None else first_tick - launch_time
     result["processes"] = processes
     result["peak_rss_mb"] = peak_rss
+    for name in ("supervisor", "fire"):
+        if name in reporting:
+            part = results.get(name) or {}
+            result["interrupted"] = result["interrupted"] or part.pop("interrupted", True)
+            part.pop("tick", None)
+            result.update(part)
+    if failure:
+        result["failure"] = failure
+        tqdm.write(f"{PROG}: error: {failure}", file=sys.stderr)
     return result
 
 
@@ -296,8 +337,6 @@ def main(argv=None) -> int:
     if config["swarm"]["avoidance"] != "stigmergy" and args.engine == "ros":
         # A drone node knows only its own samples; the baselines need the whole swarm in one process.
         return fail(f"collision avoidance '{config['swarm']['avoidance']}' runs on --engine inprocess only")
-    if config["scenario"] == "firefighting" and args.engine == "ros":
-        return fail("the firefighting scenario runs on --engine inprocess only, for now")
     if args.processes is not None and not 1 <= args.processes <= config["drones"]:
         return fail(f"--processes must be between 1 and the number of drones ({config['drones']}), "
                     f"got {args.processes}")
@@ -328,6 +367,9 @@ def main(argv=None) -> int:
     results["interrupted"] = bool(received) or summary.get("interrupted", False)
     path = output / "results.json"
     write_results(path, results)
+    if (output / SNAPSHOTS).exists():
+        plot_mission(config, load_snapshots(output / SNAPSHOTS), results, output / MISSION_PICTURE)
+        (output / SNAPSHOTS).unlink()
     if (output / TRAJECTORY).exists():
         trajectory = np.load(output / TRAJECTORY)
         plot_trajectories(config, trajectory, results, output / "trajectories.png")
@@ -336,4 +378,4 @@ def main(argv=None) -> int:
     print_summary(results, path)
     if received:
         return 128 + received[0]
-    return 0
+    return 1 if "failure" in results else 0

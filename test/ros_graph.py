@@ -1,0 +1,67 @@
+"""A ROS graph in one test process: nodes on a private context and one
+EventsExecutor, spun with bounded waits; everything made is destroyed in
+teardown. Test modules that use the `graph` fixture set ROS_DOMAIN."""
+
+import time
+
+import pytest
+import rclpy
+from rclpy.experimental import EventsExecutor
+
+from stig_swarm_drone.drone_node import DroneHost
+from stig_swarm_drone.mission_node import MissionHost
+
+
+class Graph:
+    def __init__(self, context):
+        self.context = context
+        self.executor = EventsExecutor(context=context)
+        self.nodes = []
+        self.hosts = []
+
+    def add(self, node):
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def node(self, name):
+        return self.add(rclpy.create_node(name, context=self.context))
+
+    def host(self, config, ids):
+        """A drone host of the scenario's kind, as `python -m stig_swarm_drone.host` makes it."""
+        host = (MissionHost if config["scenario"] == "firefighting" else DroneHost)(config, ids, context=self.context)
+        self.hosts.append(host)
+        for node in host.all_nodes:
+            self.add(node)
+        return host
+
+    def spin_until(self, condition, timeout_s):
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            assert time.monotonic() < deadline, "timed out"
+            self.spin_once()
+
+    def spin_once(self):
+        self.executor.spin_once(timeout_sec=0.01)
+        for host in self.hosts:
+            host.flush_if_stalled()
+
+    def spin_for(self, seconds):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.spin_once()
+
+    def destroy(self):
+        for node in self.nodes:
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
+
+
+@pytest.fixture
+def graph(ros_context):
+    g = Graph(ros_context)
+    try:
+        yield g
+    finally:
+        g.destroy()
