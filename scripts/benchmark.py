@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """Throughput of both engines and of the fire model, as figures.
 
-    python scripts/benchmark.py [--drones 100 300 1000] [--sim-time 3] [--processes P]
+    python scripts/benchmark.py [--drones 100 300 1000] [--sim-time 3] [--mission-sim-time 30] [--processes P]
 
 Runs the crossing scenario at f = 30 Hz for a fixed simulated time with each
 engine (each run a fresh spawn_swarm.py process) and prints ticks per second,
-real-time factor and peak memory, and the in-process / distributed ratio.
+real-time factor and peak memory, and the in-process / distributed ratio;
+then the same for the first seconds of the 100-drone firefighting mission
+(take-off, water, the fight: every tick has four messages per drone).
 It also measures the transport's own ceiling: the same lockstep of one
 message per drone each way, on the same topics and QoS, with no computation
 at all (hosts echo a fixed answer).
@@ -30,9 +32,9 @@ from stig_fire_sim.benchmark import benchmark_fire_step
 SPAWN = Path(__file__).resolve().parent / "spawn_swarm.py"
 
 
-def run(engine: str, drones: int, sim_time: float, processes: int | None, folder: Path) -> dict:
-    output = folder / f"{engine}-{drones}"
-    cmd = [sys.executable, str(SPAWN), "-n", str(drones), "--speed", "10", "--freq", "30",
+def run(scenario: str, engine: str, drones: int, sim_time: float, processes: int | None, folder: Path) -> dict:
+    output = folder / f"{scenario}-{engine}-{drones}"
+    cmd = [sys.executable, str(SPAWN), "--scenario", scenario, "-n", str(drones), "--speed", "10", "--freq", "30",
            "--max-sim-time", str(sim_time), "--engine", engine, "--output", str(output)]
     if processes and engine == "ros":
         cmd += ["--processes", str(processes)]
@@ -137,42 +139,61 @@ def total_memory(result: dict) -> float:
     return sum(sum(v) if isinstance(v, list) else v for v in peak.values())
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--drones", type=int, nargs="+", default=[100, 300, 1000])
-    parser.add_argument("--sim-time", type=float, default=3.0, help="simulated seconds per run (default 3)")
-    parser.add_argument("--processes", type=int, help="drone host processes for the ros engine (default: auto)")
-    args = parser.parse_args()
-    if any(n <= 0 for n in args.drones) or args.sim_time <= 0:
-        print("benchmark.py: error: --drones and --sim-time must be > 0", file=sys.stderr)
-        return 2
-
-    rows, ceiling = [], {}
-    with tempfile.TemporaryDirectory() as tmp, tqdm(total=3 * len(args.drones), unit="run", file=sys.stderr) as bar:
-        for n in args.drones:
-            for engine in ("inprocess", "ros"):
-                bar.set_description(f"{engine} N={n}")
-                try:
-                    rows.append((n, engine, run(engine, n, args.sim_time, args.processes, Path(tmp))))
-                except RuntimeError as err:
-                    print(f"benchmark.py: error: {err}", file=sys.stderr)
-                    return 1
-                bar.update()
-            bar.set_description(f"transport ceiling N={n}")
-            processes = next(r["processes"] for m, e, r in rows if m == n and e == "ros")
-            ceiling[n] = transport_ceiling(n, processes)
-            bar.update()
-
-    print(f"crossing scenario, f = 30 Hz, v = 10 m/s, {args.sim_time:g} s simulated per run")
+def print_rows(rows) -> dict:
+    """Prints one line per run; returns ticks per second by (N, engine)."""
     print(f"{'N':>5} {'engine':<10} {'procs':>5} {'ticks/s':>9} {'x real time':>11} {'peak MiB':>9} {'startup s':>9}")
     rate = {}
     for n, engine, r in rows:
         rate[n, engine] = r["ticks"] / r["wall_time_s"]
         print(f"{n:>5} {engine:<10} {r['processes']:>5} {rate[n, engine]:>9.1f} {r['real_time_factor']:>11.2f} "
               f"{total_memory(r):>9.0f} {r['startup_s']:>9.2f}")
+    return rate
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--drones", type=int, nargs="+", default=[100, 300, 1000])
+    parser.add_argument("--sim-time", type=float, default=3.0, help="simulated seconds per crossing run (default 3)")
+    parser.add_argument("--mission-sim-time", type=float, default=30.0,
+                        help="simulated seconds of each mission run (default 30; 0 skips the mission)")
+    parser.add_argument("--processes", type=int, help="drone host processes for the ros engine (default: auto)")
+    args = parser.parse_args()
+    if any(n <= 0 for n in args.drones) or args.sim_time <= 0 or args.mission_sim_time < 0:
+        print("benchmark.py: error: --drones and --sim-time must be > 0, --mission-sim-time >= 0", file=sys.stderr)
+        return 2
+
+    rows, mission, ceiling = [], [], {}
+    runs = 3 * len(args.drones) + (2 if args.mission_sim_time else 0)
+    with tempfile.TemporaryDirectory() as tmp, tqdm(total=runs, unit="run", file=sys.stderr) as bar:
+        try:
+            for n in args.drones:
+                for engine in ("inprocess", "ros"):
+                    bar.set_description(f"crossing {engine} N={n}")
+                    rows.append((n, engine, run("crossing", engine, n, args.sim_time, args.processes, Path(tmp))))
+                    bar.update()
+                bar.set_description(f"transport ceiling N={n}")
+                processes = next(r["processes"] for m, e, r in rows if m == n and e == "ros")
+                ceiling[n] = transport_ceiling(n, processes)
+                bar.update()
+            for engine in ("inprocess", "ros") if args.mission_sim_time else ():
+                bar.set_description(f"mission {engine} N=100")
+                mission.append((100, engine, run("firefighting", engine, 100, args.mission_sim_time, args.processes,
+                                                 Path(tmp))))
+                bar.update()
+        except RuntimeError as err:
+            print(f"benchmark.py: error: {err}", file=sys.stderr)
+            return 1
+
+    print(f"crossing scenario, f = 30 Hz, v = 10 m/s, {args.sim_time:g} s simulated per run")
+    rate = print_rows(rows)
     for n in args.drones:
         print(f"N = {n}: in-process is {rate[n, 'inprocess'] / rate[n, 'ros']:.1f}x the distributed engine; "
               f"the transport alone (no computation) tops out at {ceiling[n]:.0f} ticks/s")
+    if mission:
+        print(f"firefighting mission, f = 30 Hz, v = 10 m/s, the first {args.mission_sim_time:g} s")
+        mission_rate = print_rows(mission)
+        print(f"N = 100: in-process is {mission_rate[100, 'inprocess'] / mission_rate[100, 'ros']:.1f}x the "
+              "distributed engine")
     fire = benchmark_fire_step(200)
     print(f"fire model: {fire['ms_per_step']:.2f} ms per step on a {fire['grid'][0]} x {fire['grid'][1]} grid "
           f"(a tick at 80 Hz is 12.5 ms)")

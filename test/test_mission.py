@@ -267,8 +267,8 @@ def test_mission_places_are_grids_one_per_drone():
     places = mission_places(load_config("firefighting"))
     dock = places["dock"]
     assert dock.shape == (100, 2) and len(np.unique(dock, axis=0)) == 100
-    np.testing.assert_array_equal(dock[:2], [[2.0, 2.0], [3.0, 2.0]])  # 1 m apart
-    assert places["reservoir"][:, 1].min() > 80.0  # top-left
+    np.testing.assert_array_equal(dock[:2], [[2.0, 2.0], [4.0, 2.0]])  # 2 m apart
+    assert places["reservoir"][:, 1].min() >= 80.0  # top-left
     assert np.abs(places["recruit_offset"]).max() <= 10.0
 
 

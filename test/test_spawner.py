@@ -142,6 +142,21 @@ def test_a_drone_host_killed_mid_mission_loses_its_drones_and_the_mission_still_
     assert not any(alive(pid) for pid in kids)
 
 
+def test_a_dead_supervisor_ends_the_run_with_the_results_so_far_and_status_1(spawn, tmp_path, small_mission):
+    proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "1")
+    kids = wait_for_children(proc, 4)
+    supervisor = next(pid for pid in kids if "stig_mission.supervisor_node" in cmdline(pid))
+    time.sleep(3.0)
+    os.kill(supervisor, signal.SIGKILL)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert "error: the supervisor process exited with status -9 before reporting a result" in err
+    assert "Traceback" not in err
+    run = results(tmp_path)
+    assert not run["completed"] and run["ticks"] > 0 and run["failure"].startswith("the supervisor process")
+    assert not any(alive(pid) for pid in kids)
+
+
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_stops_every_process_and_keeps_the_results_so_far(spawn, tmp_path, sig, status):
     proc = spawn(tmp_path, "-n", "10", "--processes", "2", "--max-sim-time", "60", "--real-time")

@@ -48,8 +48,6 @@ from stig_swarm_drone.mission import NO_SWARM_BEST, DroneReports, Mode
 RESEND_AFTER_S = 0.25
 WATCHDOG_PERIOD_S = 0.05
 _COLUMN = {name: k for k, name in enumerate(REPORT_FIELDS)}
-_COUNTS = [_COLUMN[name] for name in ("water_drops", "refills", "recharges")]
-_FLAGS = [_COLUMN[name] for name in ("airborne", "sees_fire")]
 
 
 def reports_of(rows: np.ndarray) -> DroneReports:
@@ -64,23 +62,25 @@ def reports_of(rows: np.ndarray) -> DroneReports:
         refills=rows[:, c["refills"]].astype(np.int64), recharges=rows[:, c["recharges"]].astype(np.int64))
 
 
+_MODES = frozenset(float(m) for m in Mode)
+
+
 def report_problem(values: np.ndarray, drone_id: int, bound: float) -> str | None:
     """Why a decoded report row is not acceptable from drone `drone_id`, or None."""
-    c = _COLUMN
-    whole = values == np.round(values)
-    if values[c["drone"]] != drone_id:
-        return f"it names drone {values[c['drone']]:g}"
-    if not (whole[c["tick"]] and values[c["tick"]] >= 0):
+    row = dict(zip(REPORT_FIELDS, values.tolist()))  # plain floats: cheaper than numpy for 17 values
+    if row["drone"] != drone_id:
+        return f"it names drone {row['drone']:g}"
+    if not (row["tick"] >= 0 and row["tick"] == int(row["tick"])):
         return "its tick is not a whole number >= 0"
-    if not (whole[c["mode"]] and values[c["mode"]] in set(Mode)):
-        return f"unknown mode {values[c['mode']]:g}"
-    if not np.all(np.isin(values[_FLAGS], (0.0, 1.0))):
+    if row["mode"] not in _MODES:
+        return f"unknown mode {row['mode']:g}"
+    if row["airborne"] not in (0.0, 1.0) or row["sees_fire"] not in (0.0, 1.0):
         return "airborne and sees_fire must be 0 or 1"
-    if not (np.all(whole[_COUNTS]) and np.all(values[_COUNTS] >= 0)):
+    if not all(row[k] >= 0 and row[k] == int(row[k]) for k in ("water_drops", "refills", "recharges")):
         return "its counts are not whole numbers >= 0"
-    if min(values[c["water_kg"]], values[c["distance_m"]], values[c["drop_kg"]], values[c["best_k"]]) < 0:
+    if min(row["water_kg"], row["distance_m"], row["drop_kg"], row["best_k"]) < 0:
         return "a negative water mass, distance, drop or temperature"
-    if np.abs(values[[c["x"], c["y"], c["best_x"], c["best_y"]]]).max() > bound:
+    if max(abs(row[k]) for k in ("x", "y", "best_x", "best_y")) > bound:
         return "a position out of range"
     return None
 

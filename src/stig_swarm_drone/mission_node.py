@@ -35,6 +35,9 @@ from stig_swarm_drone.drone_node import LEAN_NODE, DroneNode
 from stig_swarm_drone.mission import Phase
 
 
+_PHASES = frozenset(float(p) for p in Phase)
+
+
 class MissionDroneNode(DroneNode):
     """One drone's messaging: signal and command in, pose and report out."""
 
@@ -46,8 +49,7 @@ class MissionDroneNode(DroneNode):
 
     def _on_command(self, raw: bytes) -> None:
         values = COMMAND.decode(raw)
-        if values is None or not (values[0] == round(values[0]) and values[1] in set(Phase)
-                                  and values[2] in (0.0, 1.0)):
+        if values is None or not (values[0] == round(values[0]) and values[1] in _PHASES and values[2] in (0.0, 1.0)):
             self.get_logger().error("rejected command: malformed, non-finite, or an unknown phase or landing value",
                                     throttle_duration_sec=1.0)
             return

@@ -49,10 +49,10 @@ mission:
   battery_range_m: 800.0     # m, flight on a full battery (battery use by distance travelled, as the authors measure it; hovering costs nothing extra): scaled down with the 100 m domain, so a mission exercises recharging
   recharge_below: 0.3         # fraction of range below which a drone flies to recharge: 240 m left, 1.7 domain diagonals
   recharge_s: 10.0            # s on the charging slot for a full charge (a fast charge or battery swap)
-  slot_spacing_m: 1.0         # m, spacing of the docking and water slots (authors' project page: a small grid, one slot per drone)
+  slot_spacing_m: 2.0         # m, spacing of the docking and water slots, one per drone: four collision distances, so drones on neighbouring slots do not touch (at 1 m, take-offs and touch-downs next to each other gave a floor of a few collisions at every f/v)
   slot_tolerance_m: 1.5       # m, distance to a slot that counts as there (refill, charge, land): neighbours' repulsion holds a drone about 1 m off
   dock_origin_m: [2.0, 2.0]   # m, south-west slot of the docking/charging grid (bottom-left corner); the grid is square, ceil(sqrt(N)) slots a side
-  reservoir_origin_m: [2.0, 89.0]  # m, south-west slot of the water grid (top-left corner)
+  reservoir_origin_m: [2.0, 80.0]  # m, south-west slot of the water grid (top-left corner; 10 x 10 slots reach y = 98 m)
   waiting_origin_m: [25.0, 30.0]   # m, south-west point of the waiting area (a square grid of hover points), clear of the dock
   waiting_spacing_m: 3.0      # m, between hover points: hovering neighbours push each other off their points by under 1 m at 3 m
   exploration_margin_m: 5.0   # m, patrol points keep this far from the domain edge
