@@ -5,14 +5,17 @@ and reject bad reports and commands."""
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import PointStamped
 from ros_graph import graph  # noqa: F401 (a fixture)
-from sensor_msgs.msg import PointCloud2
+from sensor_msgs.msg import Image, PointCloud2
 from std_msgs.msg import Float64MultiArray
 from test_mission import SMALL
 
 from stig_fire_sim.fire_node import FireNode
 from stig_interfaces_py import qos, topics
-from stig_interfaces_py.conversions import COMMAND, COMMAND_FIELDS, REPORT, REPORT_FIELDS
+from stig_interfaces_py.conversions import (COMMAND, COMMAND_FIELDS, REPORT, REPORT_FIELDS, ImageCodec, decode_pose,
+                                            encode_stencil, tick_nanoseconds)
+from stig_mission.factory import fire_model
 from stig_mission.inprocess import run_inprocess
 from stig_mission.scenario import load_config
 from stig_mission.supervisor_node import SupervisorNode
@@ -114,3 +117,27 @@ def test_drone_rejects_and_logs_bad_commands(graph, small, capfd):
     assert "rejected command" in capfd.readouterr().err
     command.publish(COMMAND.encode(list(good.values())))
     graph.spin_until(lambda: host._commanded[0], 10.0)
+
+
+def test_a_host_drops_a_drone_whose_signals_stopped_and_serves_the_others(graph, small):
+    config = {**small, "drones": 2}
+    host = graph.host(config, [0, 1])
+    probe = graph.node("probe")
+    signals = [probe.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP) for i in (0, 1)]
+    commands = [probe.create_publisher(Float64MultiArray, topics.drone_topic(i, topics.COMMAND), qos.LOCKSTEP)
+                for i in (0, 1)]
+    field = probe.create_publisher(Image, topics.FIRE_TEMPERATURE, qos.FIELD)
+    poses = {0: [], 1: []}
+    for i in (0, 1):
+        probe.create_subscription(PointStamped, topics.drone_topic(i, topics.POSE), poses[i].append, qos.LOCKSTEP,
+                                  raw=True)
+    endpoints = [*signals, *commands, field]
+    graph.spin_until(lambda: all(p.get_subscription_count() == 1 for p in endpoints), 10.0)
+    fire = fire_model(config)
+    field.publish(ImageCodec(fire.ny, fire.nx).encode(fire.temperature, tick_nanoseconds(1, config["freq"])))
+    for command in commands:
+        command.publish(COMMAND.encode([0.0, float(Phase.INITIALISATION), 0.0, 0.0, 0.0, 0.0]))
+    signals[0].publish(encode_stencil(np.zeros((3, 3)), 0))  # drone 1 gets none, as if the world had lost it
+    graph.spin_until(lambda: poses[0], 10.0)
+    assert host.dropped.tolist() == [False, True] and poses[1] == []
+    assert decode_pose(poses[0][0], 1e3)[0] == tick_nanoseconds(1, config["freq"])
