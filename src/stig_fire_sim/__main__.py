@@ -6,21 +6,18 @@ on stdout: fire_extinguished and burning_area_m2, as the fire stood after the
 mission's last water drops. Logs go to stderr.
 """
 
-import argparse
 import sys
 
 from stig_fire_sim.fire_node import FireNode
 from stig_interfaces_py.process import emit, node_process
-from stig_mission.scenario import load_child_config
+from stig_mission.scenario import parse_child_args
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m stig_fire_sim", description=__doc__.splitlines()[0])
-    parser.add_argument("--config", required=True, help="resolved scenario YAML written by spawn_swarm.py")
-    args = parser.parse_args(argv)
-    config = load_child_config(args.config, "stig_fire_sim")
-    if config is None:
+    parsed = parse_child_args("stig_fire_sim", __doc__.splitlines()[0], argv)
+    if parsed is None:
         return 2
+    _, config = parsed
     with node_process() as process:
         node = process.add(FireNode(config))
         process.spin(until=lambda: node.done)

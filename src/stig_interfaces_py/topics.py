@@ -24,3 +24,15 @@ def drone_namespace(drone_id: int) -> str:
 
 def drone_topic(drone_id: int, relative: str) -> str:
     return f"{drone_namespace(drone_id)}/{relative}"
+
+
+def per_drone_publishers(node, msg_type, relative: str, drones: int, qos) -> list:
+    """One publisher per drone on /drone_NNN/<relative>, for a node that talks to every drone."""
+    return [node.create_publisher(msg_type, drone_topic(i, relative), qos) for i in range(drones)]
+
+
+def per_drone_subscriptions(node, msg_type, relative: str, drones: int, qos, callback) -> list:
+    """One raw subscription per drone on /drone_NNN/<relative>; callback(i, raw bytes)."""
+    return [node.create_subscription(msg_type, drone_topic(i, relative), lambda raw, i=i: callback(i, raw), qos,
+                                     raw=True)
+            for i in range(drones)]

@@ -5,6 +5,7 @@ of scenarios/defaults.yaml; everything that loads one validates it here, so
 bad input fails once, early, with a message that names the problem.
 """
 
+import argparse
 import copy
 import sys
 from pathlib import Path
@@ -271,6 +272,18 @@ def fire_parameters(config: dict) -> FireParameters:
 def max_step(config: dict) -> float:
     """Longest move of a drone in one control period, v / f (m)."""
     return config["speed"] / config["freq"]
+
+
+def parse_child_args(module: str, description: str, argv=None, add_arguments=lambda parser: None):
+    """The command line of a child process `python -m <module> --config
+    RUN/scenario.yaml` (plus what `add_arguments` adds) and its configuration:
+    (args, config), or None after printing `<module>: error: ...` on stderr."""
+    parser = argparse.ArgumentParser(prog=f"python -m {module}", description=description)
+    parser.add_argument("--config", required=True, help="resolved scenario YAML written by spawn_swarm.py")
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    config = load_child_config(args.config, module)
+    return None if config is None else (args, config)
 
 
 def load_child_config(path: str, prog: str) -> dict | None:

@@ -24,7 +24,6 @@ Prints JSON lines like the world: {"result": ...} at the end (the mission's
 entries of results.json).
 """
 
-import argparse
 import sys
 import time
 
@@ -41,7 +40,7 @@ from stig_interfaces_py.conversions import (COMMAND, REPORT, REPORT_FIELDS, Imag
 from stig_interfaces_py.process import emit, node_process
 from stig_mission.factory import fire_model, max_ticks, supervisor
 from stig_mission.record import MissionRecord, mission_results
-from stig_mission.scenario import initial_layout, load_child_config
+from stig_mission.scenario import initial_layout, parse_child_args
 from stig_mission.supervisor import swarm_best_of
 from stig_swarm_drone.mission import NO_SWARM_BEST, DroneReports, Mode
 
@@ -115,12 +114,9 @@ class SupervisorNode(Node):
         self._waiting_since = self._resent_at = self._created = time.monotonic()
         self._tick_wall_s = 0.0
 
-        self._command_pubs = [self.create_publisher(Float64MultiArray, topics.drone_topic(i, topics.COMMAND),
-                                                    qos.LOCKSTEP) for i in range(n)]
-        self._report_subs = [self.create_subscription(Float64MultiArray, topics.drone_topic(i, topics.REPORT),
-                                                      lambda raw, i=i: self._on_report(i, raw), qos.LOCKSTEP,
-                                                      raw=True)
-                             for i in range(n)]
+        self._command_pubs = topics.per_drone_publishers(self, Float64MultiArray, topics.COMMAND, n, qos.LOCKSTEP)
+        self._report_subs = topics.per_drone_subscriptions(self, Float64MultiArray, topics.REPORT, n, qos.LOCKSTEP,
+                                                           self._on_report)
         self._drops_pub = self.create_publisher(PointCloud2, topics.FIRE_WATER_DROPS, qos.LOCKSTEP)
         self._phase_pub = self.create_publisher(DiagnosticArray, topics.MISSION_PHASE, qos.PHASE)
         self.create_subscription(Image, topics.FIRE_TEMPERATURE, self._on_field, qos.FIELD, raw=True)
@@ -231,14 +227,11 @@ class SupervisorNode(Node):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m stig_mission.supervisor_node",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--config", required=True, help="resolved scenario YAML written by spawn_swarm.py")
-    parser.add_argument("--snapshots", help="write the top views' data here (.npz) at the end")
-    args = parser.parse_args(argv)
-    config = load_child_config(args.config, "stig_mission.supervisor_node")
-    if config is None:
+    parsed = parse_child_args("stig_mission.supervisor_node", __doc__.splitlines()[0], argv, lambda parser: (
+        parser.add_argument("--snapshots", help="write the top views' data here (.npz) at the end")))
+    if parsed is None:
         return 2
+    args, config = parsed
     with node_process() as process:
         node = process.add(SupervisorNode(config))
         process.spin(until=lambda: node.done)

@@ -5,14 +5,13 @@ about twice a second, then one {"result": ...} when the run ends or is
 interrupted (SIGINT/SIGTERM). Logs go to stderr.
 """
 
-import argparse
 import sys
 import time
 
 import numpy as np
 
 from stig_interfaces_py.process import emit, node_process
-from stig_mission.scenario import load_child_config
+from stig_mission.scenario import parse_child_args
 from stig_signal_world.world_node import WorldNode
 
 PROGRESS_PERIOD_S = 0.5
@@ -26,14 +25,14 @@ def progress(node: WorldNode) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m stig_signal_world", description=__doc__.splitlines()[0])
-    parser.add_argument("--config", required=True, help="resolved scenario YAML written by spawn_swarm.py")
-    parser.add_argument("--real-time", action="store_true", help="pace the clock to wall time")
-    parser.add_argument("--trajectory", help="write every drone's (x, y) at every tick here (.npy) at the end")
-    args = parser.parse_args(argv)
-    config = load_child_config(args.config, "stig_signal_world")
-    if config is None:
+    def add_arguments(parser):
+        parser.add_argument("--real-time", action="store_true", help="pace the clock to wall time")
+        parser.add_argument("--trajectory", help="write every drone's (x, y) at every tick here (.npy) at the end")
+
+    parsed = parse_child_args("stig_signal_world", __doc__.splitlines()[0], argv, add_arguments)
+    if parsed is None:
         return 2
+    args, config = parsed
 
     last_report = [0.0]
 

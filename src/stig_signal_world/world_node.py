@@ -71,12 +71,8 @@ class WorldNode(Node):
         self._started_wall = time.monotonic()
         self._loop_started = None
         self._signals = [b""] * n  # the serialized signal of the current tick, kept for re-sends
-        self._signal_pubs = [self.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
-                             for i in range(n)]
-        self._pose_subs = [self.create_subscription(PointStamped, topics.drone_topic(i, topics.POSE),
-                                                    lambda raw, i=i: self._on_pose(i, raw), qos.LOCKSTEP,
-                                                    raw=True)
-                           for i in range(n)]
+        self._signal_pubs = topics.per_drone_publishers(self, Image, topics.SIGNAL, n, qos.LOCKSTEP)
+        self._pose_subs = topics.per_drone_subscriptions(self, PointStamped, topics.POSE, n, qos.LOCKSTEP, self._on_pose)
         self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, qos.CLOCK)
         self._metrics_pub = self.create_publisher(DiagnosticStatus, topics.WORLD_METRICS, qos.METRICS)
         if self.mission:

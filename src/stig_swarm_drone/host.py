@@ -11,7 +11,7 @@ import argparse
 import sys
 
 from stig_interfaces_py.process import node_process
-from stig_mission.scenario import load_child_config
+from stig_mission.scenario import parse_child_args
 from stig_swarm_drone.drone_node import DroneHost
 from stig_swarm_drone.mission_node import MissionHost
 
@@ -29,13 +29,11 @@ def drone_range(text: str) -> range:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m stig_swarm_drone.host", description=__doc__.splitlines()[0])
-    parser.add_argument("--config", required=True, help="resolved scenario YAML written by spawn_swarm.py")
-    parser.add_argument("--drones", required=True, type=drone_range, help="drone ids, e.g. 0-24")
-    args = parser.parse_args(argv)
-    config = load_child_config(args.config, "stig_swarm_drone.host")
-    if config is None:
+    parsed = parse_child_args("stig_swarm_drone.host", __doc__.splitlines()[0], argv, lambda parser: (
+        parser.add_argument("--drones", required=True, type=drone_range, help="drone ids, e.g. 0-24")))
+    if parsed is None:
         return 2
+    args, config = parsed
     if args.drones.stop > config["drones"]:
         print(f"stig_swarm_drone.host: error: drones {args.drones.start}-{args.drones.stop - 1} "
               f"exceed the scenario's {config['drones']}", file=sys.stderr)
