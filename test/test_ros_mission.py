@@ -141,3 +141,36 @@ def test_a_host_drops_a_drone_whose_signals_stopped_and_serves_the_others(graph,
     graph.spin_until(lambda: poses[0], 10.0)
     assert host.dropped.tolist() == [False, True] and poses[1] == []
     assert decode_pose(poses[0][0], 1e3)[0] == tick_nanoseconds(1, config["freq"])
+
+
+def test_a_host_whose_commands_came_long_before_the_signals_drops_no_drone(graph, small):
+    """At start-up the supervisor's first commands can precede the world's first signals by seconds."""
+    config = {**small, "drones": 2}
+    host = graph.host(config, [0, 1])
+    probe = graph.node("probe")
+    signals = [probe.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP) for i in (0, 1)]
+    commands = [probe.create_publisher(Float64MultiArray, topics.drone_topic(i, topics.COMMAND), qos.LOCKSTEP)
+                for i in (0, 1)]
+    field = probe.create_publisher(Image, topics.FIRE_TEMPERATURE, qos.FIELD)
+    graph.spin_until(lambda: all(p.get_subscription_count() == 1 for p in [*signals, *commands, field]), 10.0)
+    for command in commands:
+        command.publish(COMMAND.encode([0.0, float(Phase.INITIALISATION), 0.0, 0.0, 0.0, 0.0]))
+    graph.spin_for(2.0)  # longer than the hold-up
+    fire = fire_model(config)
+    field.publish(ImageCodec(fire.ny, fire.nx).encode(fire.temperature, tick_nanoseconds(1, config["freq"])))
+    for signal in signals:
+        signal.publish(encode_stencil(np.zeros((3, 3)), 0))
+    graph.spin_until(lambda: host.tick == 1, 10.0)
+    assert not host.dropped.any()
+
+
+def test_the_supervisor_loses_no_drone_before_the_world_starts_the_tick(graph, small):
+    config = {**small, "drones": 2}
+    supervisor = graph.add(SupervisorNode(config, drone_timeout_s=0.5, context=graph.context))
+    commands, reports = wired_probe(graph, config)
+    graph.spin_until(lambda: commands[0] and commands[1], 20.0)
+    graph.spin_for(1.5)  # no report at all: the tick has not started
+    assert not supervisor.core.lost.any()
+    reports[0].publish(report(mode=float(Mode.DOCKED)))
+    graph.spin_until(lambda: supervisor.tick == 1, 10.0)  # drone 1 stays silent once drone 0 reported
+    assert supervisor.core.lost.tolist() == [False, True]

@@ -112,6 +112,7 @@ class SupervisorNode(Node):
         self._commands = [b""] * n  # each drone's command of the current tick, kept for re-sends
         self._drops = None  # the last drops message, kept for re-sends
         self._waiting_since = self._resent_at = self._created = time.monotonic()
+        self._first_report_at = None  # of the current tick
         self._tick_wall_s = 0.0
 
         self._command_pubs = topics.per_drone_publishers(self, Float64MultiArray, topics.COMMAND, n, qos.LOCKSTEP)
@@ -152,6 +153,7 @@ class SupervisorNode(Node):
             return  # a repeat, or from a drone already lost
         self._rows[i] = values
         self._have[i] = True
+        self._first_report_at = self._first_report_at or time.monotonic()
         if np.all(self._have | self.core.lost):
             self._complete_tick()
 
@@ -191,6 +193,7 @@ class SupervisorNode(Node):
                                                 position[1], temperature])
             self._command_pubs[i].publish(self._commands[i])
         self._waiting_since = self._resent_at = time.monotonic()
+        self._first_report_at = None
 
     def _on_field(self, raw: bytes) -> None:
         decoded = decode_temperature(raw, self._field_codec)
@@ -203,15 +206,20 @@ class SupervisorNode(Node):
         if not self.started:
             self._try_start()
             return
+        # A drone is late, and after drone_timeout_s silent, once others
+        # reported this tick: before any report the world may not have
+        # started the tick yet.
+        if self._first_report_at is None:
+            return
         now = time.monotonic()
         pending = ~self._have & ~self.core.lost
-        if now - self._waiting_since > self.drone_timeout_s:
+        if now - self._first_report_at > self.drone_timeout_s:
             silent = np.flatnonzero(pending)
             self.get_logger().error(f"drones silent for {self.drone_timeout_s} s at tick {self.tick}, lost: "
                                     f"{silent.tolist()}")
             self.core.lose(silent)
             self._complete_tick()
-        elif now - self._resent_at > max(RESEND_AFTER_S, 4.0 * self._tick_wall_s):
+        elif now - max(self._resent_at, self._first_report_at) > max(RESEND_AFTER_S, 4.0 * self._tick_wall_s):
             # Ask again: the command, and the fire's field through its drops.
             self._resent_at = now
             self.resends += 1

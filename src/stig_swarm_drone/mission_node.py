@@ -97,7 +97,7 @@ class MissionHost:
         self._commanded = np.zeros(n, dtype=bool)
         self._stepped = False
         self._field = None  # the field at (tick + 1) / f, once it came
-        self._tick_started = None  # when the first input of this tick came
+        self._first_signal_at = self._first_command_at = None  # this tick's first of each
 
     @property
     def all_nodes(self) -> list[Node]:
@@ -107,14 +107,14 @@ class MissionHost:
         if tick == self.tick and not self.dropped[row]:
             self._samples[row] = samples
             self._signalled[row] = True
-            self._started()
+            self._first_signal_at = self._first_signal_at or time.monotonic()
             self._advance()
 
     def command(self, row: int, tick: int, values: np.ndarray) -> None:
         if tick == self.tick and not self.dropped[row]:
             self._commands[row] = values
             self._commanded[row] = True
-            self._started()
+            self._first_command_at = self._first_command_at or time.monotonic()
             self._advance()
 
     def _on_field(self, raw: bytes) -> None:
@@ -126,10 +126,6 @@ class MissionHost:
         if nanoseconds_tick(stamp, self.freq) == self.tick + 1:
             self._field = field
             self._advance()
-
-    def _started(self) -> None:
-        if self._tick_started is None:
-            self._tick_started = time.monotonic()
 
     def _advance(self) -> None:
         live = ~self.dropped
@@ -161,18 +157,20 @@ class MissionHost:
         self._signalled[:] = self._commanded[:] = False
         self._stepped = False
         self._field = None
-        self._tick_started = None
+        self._first_signal_at = self._first_command_at = None
 
     def flush_if_stalled(self) -> None:
-        """Drops the drones that hold the tick up for HOLD_UP_S."""
-        if self._tick_started is None or time.monotonic() - self._tick_started < self.HOLD_UP_S:
+        """Drops the drones that hold the tick up for HOLD_UP_S: those still
+        missing the signal (or, once the others moved, the command) that the
+        others got HOLD_UP_S ago (the world sends every signal at once, the
+        supervisor every command)."""
+        have, first = ((self._commanded, self._first_command_at) if self._stepped
+                       else (self._signalled, self._first_signal_at))
+        if first is None or time.monotonic() - first < self.HOLD_UP_S:
             return
-        # Only a drone missing what the others already have holds them up (the
-        # world sends every signal at once, the supervisor every command).
         live = ~self.dropped
-        have = self._commanded if self._stepped else self._signalled
         holding = live & ~have
-        if holding.any() and (live & have).any():
+        if holding.any():
             self.dropped |= holding
             self.nodes[0].get_logger().error(f"drones {self.drones.ids[holding].tolist()} held up tick {self.tick} "
                                              f"for {self.HOLD_UP_S} s; this host drops them")
