@@ -109,7 +109,7 @@ def table1_report(rows: list[Measured], walls: list[float], sweep_wall: float, a
              "Expected behaviour:", "", "```", checks_text(trend_checks(rows)).rstrip(), "```", ""]
     lines += [f"- row {row.id} failed: {row.error}" for row in rows if row.C is None]
     per_row = ", ".join(f"row {row.id} {wall:.0f} s" for row, wall in zip(rows, walls))
-    lines += [f"Wall time of the sweep: {sweep_wall:.0f} s, {at_a_time} rows at a time ({per_row}).", "",
+    lines += [f"Wall time of the sweep: {sweep_wall:.0f} s, {at_a_time} at a time ({per_row}).", "",
               f"Made by: `{command}`", ""]
     return "\n".join(lines)
 
