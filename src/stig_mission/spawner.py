@@ -50,7 +50,7 @@ def parse_args(argv):
     p.add_argument("--freq", type=float, help="signal sampling and control frequency f, Hz")
     p.add_argument("--scenario", default="firefighting",
                    help=f"shipped scenario ({', '.join(shipped_scenarios())}) or a YAML file (default: firefighting)")
-    p.add_argument("--processes", type=int, help="drone host processes (default: one per 50 drones, at most 4)")
+    p.add_argument("--processes", type=int, help="drone host processes (default: one per 50 drones, at most one per core and 4)")
     p.add_argument("--engine", choices=("ros", "inprocess"), default="ros",
                    help="ros: the distributed graph (default); inprocess: all drones in one numpy loop")
     p.add_argument("--ca", choices=METHODS,
@@ -74,7 +74,9 @@ def split_drones(n: int, processes: int) -> list[range]:
 
 
 def default_processes(n: int) -> int:
-    return max(1, min(4, -(-n // 50)))
+    """One host per 50 drones, but no more hosts than cores (and 4): on 2
+    cores, 4 hosts ran the N = 300 crossing at 17 ticks/s and 2 hosts at 23."""
+    return max(1, min(4, os.cpu_count() or 1, -(-n // 50)))
 
 
 class Progress:
