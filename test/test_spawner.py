@@ -160,8 +160,8 @@ def test_a_dead_supervisor_ends_the_run_with_the_results_so_far_and_status_1(spa
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_stops_every_process_and_keeps_the_results_so_far(spawn, tmp_path, sig, status):
     proc = spawn(tmp_path, "-n", "10", "--processes", "2", "--max-sim-time", "60", "--real-time")
-    kids = wait_for_children(proc, 3)
-    time.sleep(3.0)
+    kids = wait_for_children(proc, 5)
+    time.sleep(6.0)  # start-up (a few seconds on a cold machine), then a few seconds of the mission
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == status, err
@@ -170,6 +170,18 @@ def test_a_signal_stops_every_process_and_keeps_the_results_so_far(spawn, tmp_pa
     assert 0 < run["ticks"] < 60 * 30
     assert run["phases"][0]["phase"] == "initialisation" and "fire_extinguished" in run  # the mission's so far
     assert "Traceback" not in err
+    assert not any(alive(pid) for pid in kids)
+
+
+def test_a_signal_during_start_up_still_writes_results_and_stops_every_process(spawn, tmp_path):
+    proc = spawn(tmp_path, "-n", "10", "--processes", "2")
+    kids = wait_for_children(proc, 5)
+    proc.send_signal(signal.SIGINT)  # before the first tick
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    run = results(tmp_path)
+    assert run["interrupted"] and not run["completed"]
     assert not any(alive(pid) for pid in kids)
 
 

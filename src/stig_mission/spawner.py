@@ -25,6 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 import stig_interfaces_py
+from stig_mission.factory import signal_world
 from stig_mission.inprocess import run_inprocess
 from stig_mission.plots import plot_mission, plot_trajectories
 from stig_mission.record import load_snapshots
@@ -230,8 +231,9 @@ def run_ros(config: dict, args, output: Path, launch_time: float, received: list
                 name, line = None, ""
             if line is None:  # a reporting child closed its stdout
                 if name not in results:
-                    failure = failure or (f"the {name} process exited with status {reporting[name].wait()} before "
-                                          f"reporting a result; see {logs / (name + '.log')}")
+                    if not received:  # (one that was signalled at start-up may die before it can answer)
+                        failure = failure or (f"the {name} process exited with status {reporting[name].wait()} "
+                                              f"before reporting a result; see {logs / (name + '.log')}")
                     results[name] = None
             elif line:
                 message = json.loads(line)
@@ -259,8 +261,11 @@ def run_ros(config: dict, args, output: Path, launch_time: float, received: list
             stop_process(proc)
         remove_stale_shm(shm_before)
     result = results.get("world")
-    if result is None:
+    if result is None and not received:
         raise RuntimeError(failure)
+    if result is None:  # interrupted before the world could answer: nothing ran
+        result = {**signal_world(config).summary(config["freq"], 0.0, completed=False), "resends": 0,
+                  "first_tick_epoch": None, "interrupted": True}
     first_tick = result.pop("first_tick_epoch")
     result["startup_s"] = None if first_tick is None else first_tick - launch_time
     result["processes"] = processes
@@ -314,9 +319,10 @@ def print_summary(results: dict, path: Path) -> None:
           f"({results['processes']} process{'es' if results['processes'] > 1 else ''}), {state}")
     print(f"  v = {v:g} m/s, f = {f:g} Hz, f/v = {f / v:.2f} 1/m: collisions C = {c}, duration T = {t:.2f} s, "
           f"C/T = {c / t if t else 0:.3f} 1/s")
+    startup = "never started" if results["startup_s"] is None else f"startup {results['startup_s']:.2f} s"
     print(f"  landed {results['landed']}, lost {len(results['lost_drones'])}; {results['ticks']} ticks in "
           f"{results['wall_time_s']:.2f} s ({rate:.0f} ticks/s, {results['real_time_factor'] or 0:.1f}x real time), "
-          f"startup {results['startup_s']:.2f} s")
+          f"{startup}")
     if "phases" in results:
         phases = ", ".join(f"{p['phase']} {p['start_s']:.1f} s" for p in results["phases"])
         fire = "fire extinguished" if results["fire_extinguished"] else \
