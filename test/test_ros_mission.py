@@ -119,48 +119,61 @@ def test_drone_rejects_and_logs_bad_commands(graph, small, capfd):
     graph.spin_until(lambda: host._commanded[0], 10.0)
 
 
+class HostProbe:
+    """A probe in the world's, the supervisor's and the fire's place for a
+    two-drone host, after discovery; it keeps the poses the drones answer."""
+
+    def __init__(self, graph, config):
+        probe = graph.node("probe")
+        self.config = config
+        self.signals = [probe.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
+                        for i in (0, 1)]
+        self.commands = [probe.create_publisher(Float64MultiArray, topics.drone_topic(i, topics.COMMAND),
+                                                qos.LOCKSTEP) for i in (0, 1)]
+        self.field = probe.create_publisher(Image, topics.FIRE_TEMPERATURE, qos.FIELD)
+        self.poses = {0: [], 1: []}
+        for i in (0, 1):
+            probe.create_subscription(PointStamped, topics.drone_topic(i, topics.POSE), self.poses[i].append,
+                                      qos.LOCKSTEP, raw=True)
+        endpoints = [*self.signals, *self.commands, self.field]
+        graph.spin_until(lambda: all(p.get_subscription_count() == 1 for p in endpoints), 10.0)
+
+    def send_commands(self):
+        for command in self.commands:
+            command.publish(COMMAND.encode([0.0, float(Phase.INITIALISATION), 0.0, 0.0, 0.0, 0.0]))
+
+    def send_field(self):
+        fire = fire_model(self.config)
+        self.field.publish(ImageCodec(fire.ny, fire.nx).encode(fire.temperature,
+                                                               tick_nanoseconds(1, self.config["freq"])))
+
+    def send_signal(self, drone):
+        self.signals[drone].publish(encode_stencil(np.zeros((3, 3)), 0))
+
+
 def test_a_host_drops_a_drone_whose_signals_stopped_and_serves_the_others(graph, small):
     config = {**small, "drones": 2}
     host = graph.host(config, [0, 1])
-    probe = graph.node("probe")
-    signals = [probe.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP) for i in (0, 1)]
-    commands = [probe.create_publisher(Float64MultiArray, topics.drone_topic(i, topics.COMMAND), qos.LOCKSTEP)
-                for i in (0, 1)]
-    field = probe.create_publisher(Image, topics.FIRE_TEMPERATURE, qos.FIELD)
-    poses = {0: [], 1: []}
-    for i in (0, 1):
-        probe.create_subscription(PointStamped, topics.drone_topic(i, topics.POSE), poses[i].append, qos.LOCKSTEP,
-                                  raw=True)
-    endpoints = [*signals, *commands, field]
-    graph.spin_until(lambda: all(p.get_subscription_count() == 1 for p in endpoints), 10.0)
-    fire = fire_model(config)
-    field.publish(ImageCodec(fire.ny, fire.nx).encode(fire.temperature, tick_nanoseconds(1, config["freq"])))
-    for command in commands:
-        command.publish(COMMAND.encode([0.0, float(Phase.INITIALISATION), 0.0, 0.0, 0.0, 0.0]))
-    signals[0].publish(encode_stencil(np.zeros((3, 3)), 0))  # drone 1 gets none, as if the world had lost it
-    graph.spin_until(lambda: poses[0], 10.0)
-    assert host.dropped.tolist() == [False, True] and poses[1] == []
-    assert decode_pose(poses[0][0], 1e3)[0] == tick_nanoseconds(1, config["freq"])
+    probe = HostProbe(graph, config)
+    probe.send_field()
+    probe.send_commands()
+    probe.send_signal(0)  # drone 1 gets none, as if the world had lost it
+    graph.spin_until(lambda: probe.poses[0], 10.0)
+    assert host.dropped.tolist() == [False, True] and probe.poses[1] == []
+    assert decode_pose(probe.poses[0][0], 1e3)[0] == tick_nanoseconds(1, config["freq"])
 
 
 def test_a_host_whose_commands_came_long_before_the_signals_drops_no_drone(graph, small):
     """At start-up the supervisor's first commands can precede the world's first signals by seconds."""
     config = {**small, "drones": 2}
     host = graph.host(config, [0, 1])
-    probe = graph.node("probe")
-    signals = [probe.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP) for i in (0, 1)]
-    commands = [probe.create_publisher(Float64MultiArray, topics.drone_topic(i, topics.COMMAND), qos.LOCKSTEP)
-                for i in (0, 1)]
-    field = probe.create_publisher(Image, topics.FIRE_TEMPERATURE, qos.FIELD)
-    graph.spin_until(lambda: all(p.get_subscription_count() == 1 for p in [*signals, *commands, field]), 10.0)
-    for command in commands:
-        command.publish(COMMAND.encode([0.0, float(Phase.INITIALISATION), 0.0, 0.0, 0.0, 0.0]))
+    probe = HostProbe(graph, config)
+    probe.send_commands()
     graph.spin_for(2.0)  # longer than the hold-up
-    fire = fire_model(config)
-    field.publish(ImageCodec(fire.ny, fire.nx).encode(fire.temperature, tick_nanoseconds(1, config["freq"])))
-    for signal in signals:
-        signal.publish(encode_stencil(np.zeros((3, 3)), 0))
-    graph.spin_until(lambda: host.tick == 1, 10.0)
+    probe.send_field()
+    probe.send_signal(0)
+    probe.send_signal(1)
+    graph.spin_until(lambda: probe.poses[0] and probe.poses[1], 10.0)
     assert not host.dropped.any()
 
 
