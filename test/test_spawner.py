@@ -185,6 +185,22 @@ def test_a_signal_during_start_up_still_writes_results_and_stops_every_process(s
     assert not any(alive(pid) for pid in kids)
 
 
+def test_a_second_graph_on_the_same_domain_is_refused_before_it_starts(spawn, tmp_path):
+    first = spawn(tmp_path / "first", "-n", "4", "--processes", "1", "--max-sim-time", "60", "--real-time")
+    wait_for_children(first, 4)
+    time.sleep(3.0)  # the first graph's world is up
+    second = spawn(tmp_path / "second", "-n", "4")
+    out, err = second.communicate(timeout=60)
+    assert second.returncode == 2
+    assert err.strip().splitlines() == [f"spawn_swarm.py: error: another graph is running on ROS_DOMAIN_ID={ROS_DOMAIN} "
+                                        "(a /clock publisher was found); stop it, or give this run its own "
+                                        "ROS_DOMAIN_ID"]
+    assert not (tmp_path / "second").exists()
+    first.send_signal(signal.SIGINT)
+    first.communicate(timeout=60)
+    assert first.returncode == 130
+
+
 def test_the_graph_shows_plain_ros_topics_and_one_node_per_drone(spawn, tmp_path, ros_context):
     """What `ros2 topic list -t` and `ros2 node list` would show, seen by a probe node."""
     import rclpy

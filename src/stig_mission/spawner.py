@@ -25,6 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 import stig_interfaces_py
+from stig_interfaces_py.topics import CLOCK
 from stig_mission.factory import signal_world
 from stig_mission.inprocess import run_inprocess
 from stig_mission.plots import plot_mission, plot_trajectories
@@ -42,6 +43,7 @@ MISSION_PICTURE = "mission.png"
 SNAPSHOTS = "snapshots.npz"
 FASTDDS_PROFILE = Path(stig_interfaces_py.__file__).parent / "fastdds_profile.xml"
 _PR_SET_PDEATHSIG = 1
+GRAPH_PROBE_S = 1.0  # discovery of the participants already on the domain takes a few hundred ms on one host
 
 
 def parse_args(argv):
@@ -120,6 +122,32 @@ def child_environment() -> dict:
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")  # loopback unless the user chose otherwise
     env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
     return env
+
+
+def graph_already_running(wait_s: float = GRAPH_PROBE_S) -> bool:
+    """Whether another node publishes /clock on this ROS domain (another
+    spawned run, or a bag playing its clock): two graphs on one domain hear
+    each other's drones, and both runs would be wrong or stall."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    context = rclpy.Context()
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    try:
+        node = rclpy.create_node("spawn_swarm_probe", context=context, enable_rosout=False,
+                                 start_parameter_services=False)
+        deadline = time.monotonic() + wait_s
+        while time.monotonic() < deadline:
+            if node.count_publishers(CLOCK):
+                return True
+            time.sleep(0.05)
+        return False
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def peak_rss_mb(pid: int) -> float | None:
@@ -348,6 +376,9 @@ def main(argv=None) -> int:
     if args.processes is not None and not 1 <= args.processes <= config["drones"]:
         return fail(f"--processes must be between 1 and the number of drones ({config['drones']}), "
                     f"got {args.processes}")
+    if args.engine == "ros" and graph_already_running():
+        return fail(f"another graph is running on ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')} (a /clock "
+                    "publisher was found); stop it, or give this run its own ROS_DOMAIN_ID")
     output = args.output or Path("runs") / f"{config['scenario']}-n{config['drones']}-{time.strftime('%Y%m%d-%H%M%S')}"
     try:
         output.mkdir(parents=True, exist_ok=True)
