@@ -69,10 +69,27 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
+def child_running(proc, text: str, timeout_s=30.0) -> int:
+    """The pid of the child whose command line contains `text`, once it has
+    one (a child just forked still shows the spawner's command line)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        for pid in children(proc.pid):
+            try:
+                if text in cmdline(pid):
+                    return pid
+            except FileNotFoundError:
+                pass
+        assert time.monotonic() < deadline and proc.poll() is None, f"no child runs {text!r}"
+        time.sleep(0.1)
+
+
 def wait_for_children(proc, count, timeout_s=30.0) -> list[int]:
     deadline = time.monotonic() + timeout_s
     while len(kids := children(proc.pid)) < count:
-        assert time.monotonic() < deadline and proc.poll() is None, "children did not start"
+        if proc.poll() is not None:
+            pytest.fail(f"spawn_swarm.py exited with status {proc.returncode}: {proc.communicate()[1]}")
+        assert time.monotonic() < deadline, "children did not start"
         time.sleep(0.1)
     return kids
 
@@ -94,7 +111,7 @@ def test_a_killed_drone_host_loses_its_drones_and_the_run_still_ends(spawn, tmp_
     proc = spawn(tmp_path, "--scenario", "crossing", "-n", "10", "--processes", "2", "--speed", "2", "--max-sim-time",
                  "6", "--real-time")
     kids = wait_for_children(proc, 3)
-    victim = next(pid for pid in kids if "--drones 5-9" in cmdline(pid))
+    victim = child_running(proc, "--drones 5-9")
     time.sleep(2.0)  # mid-run: the run lasts 6 s of wall time
     os.kill(victim, signal.SIGKILL)
     out, err = proc.communicate(timeout=60)
@@ -131,7 +148,7 @@ def test_a_drone_host_killed_mid_mission_loses_its_drones_and_the_mission_still_
                                                                                     small_mission):
     proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "2")
     kids = wait_for_children(proc, 5)
-    victim = next(pid for pid in kids if "--drones 5-9" in cmdline(pid))
+    victim = child_running(proc, "--drones 5-9")
     time.sleep(3.0)  # the mission lasts about 10 s of wall time
     os.kill(victim, signal.SIGKILL)
     out, err = proc.communicate(timeout=180)
@@ -145,7 +162,7 @@ def test_a_drone_host_killed_mid_mission_loses_its_drones_and_the_mission_still_
 def test_a_dead_supervisor_ends_the_run_with_the_results_so_far_and_status_1(spawn, tmp_path, small_mission):
     proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "1")
     kids = wait_for_children(proc, 4)
-    supervisor = next(pid for pid in kids if "stig_mission.supervisor_node" in cmdline(pid))
+    supervisor = child_running(proc, "stig_mission.supervisor_node")
     time.sleep(3.0)
     os.kill(supervisor, signal.SIGKILL)
     out, err = proc.communicate(timeout=120)
