@@ -68,7 +68,7 @@ class FirefightingRun:
         self.reports = drones.reports()
         self.supervisor.update(time_s, self.reports)
         self.swarm_best = swarm_best_of(self.reports, self.supervisor.lost)
-        self.record.add(time_s, self.supervisor, self.reports, self.fire.temperature)
+        self.record.add(time_s, self.supervisor, self.reports, lambda: self.fire.temperature)
 
     def finished(self, world) -> bool:
         return self.supervisor.finished

@@ -49,9 +49,10 @@ class MissionRecord:
         self.diversity = Diversity(domain_size)
         self._record("initial", 0.0, position, np.full(len(position), Mode.DOCKED), temperature)
 
-    def add(self, time_s: float, supervisor: Supervisor, reports: DroneReports, temperature: np.ndarray) -> None:
+    def add(self, time_s: float, supervisor: Supervisor, reports: DroneReports, temperature) -> None:
         """Takes the reports of the tick that ended at `time_s`, after the
-        supervisor took them."""
+        supervisor took them; `temperature()` gives the fire field, asked
+        only when a snapshot is taken."""
         phase, present = supervisor.phase, ~supervisor.lost
         if phase == Phase.FIREFIGHTING:
             self.diversity.add(reports.position[reports.airborne & present])
@@ -66,7 +67,7 @@ class MissionRecord:
         }
         for name, now in situations.items():
             if now and name not in self.snapshots:
-                self._record(name, time_s, reports.position, mode, temperature)
+                self._record(name, time_s, reports.position, mode, temperature())
 
     def _record(self, name, time_s, position, mode, temperature) -> None:
         self.snapshots[name] = {"time_s": time_s, "position": np.array(position), "mode": np.array(mode),

@@ -106,7 +106,8 @@ class SupervisorNode(Node):
         self._have = np.zeros(n, dtype=bool)  # which drones' reports of self.tick are in
         self._swarm_best = NO_SWARM_BEST
         fire = fire_model(config)
-        self._field = fire.temperature
+        self._field_raw = None  # the newest field as it came, decoded only for a snapshot
+        self._initial_field = fire.temperature
         self._field_codec = ImageCodec(fire.ny, fire.nx)
         self.record = MissionRecord(config["domain_size"], initial_layout(config)[0], fire.temperature)
         self._commands = [b""] * n  # each drone's command of the current tick, kept for re-sends
@@ -196,9 +197,12 @@ class SupervisorNode(Node):
         self._first_report_at = None
 
     def _on_field(self, raw: bytes) -> None:
-        decoded = decode_temperature(raw, self._field_codec)
-        if decoded is not None:
-            self._field = decoded[1]
+        self._field_raw = raw
+
+    def _field(self) -> np.ndarray:
+        """The newest valid fire field (the initial one before any came)."""
+        decoded = None if self._field_raw is None else decode_temperature(self._field_raw, self._field_codec)
+        return self._initial_field if decoded is None else decoded[1]
 
     def _on_watchdog(self) -> None:
         if self.done:
