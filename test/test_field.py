@@ -99,3 +99,13 @@ def test_vectorised_over_many_drones_equals_one_drone_at_a_time_bitwise():
     for k in range(len(positions)):
         one = sample_stencil(positions[k:k + 1], positions, 0.1, R_REF)
         assert np.array_equal(one[0], all_at_once[k]), k
+
+
+def test_stencil_samples_equal_the_field_at_the_stencil_points_bitwise():
+    # sample_stencil shares squared differences between a stencil's rows and
+    # columns; it must still give exactly the point-wise field, also across blocks.
+    rng = np.random.default_rng(11)
+    positions = rng.uniform(0.0, 60.0, (400, 2))
+    emitters = positions[rng.permutation(400)[:300]]
+    pointwise = signal_strength(stencil_points(positions, 0.3), emitters, 1.3)
+    assert np.array_equal(sample_stencil(positions, emitters, 0.3, 1.3), pointwise)

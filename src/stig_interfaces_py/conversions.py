@@ -119,6 +119,7 @@ class ImageCodec:
 
 
 _STENCIL = ImageCodec(3, 3)
+_STENCIL_VALUES = struct.Struct("<9d")
 # PointStamped(frame "world"): stamp, frame, padding 22-27, then x, y, z.
 _POSE_TEMPLATE = serialize_message(pose_message(0.0, 0.0, 0.0, Time()))
 _POSE_POINT_AT = len(_POSE_TEMPLATE) - 24
@@ -126,7 +127,12 @@ _POSE_FIXED = _fixed_spans(_POSE_TEMPLATE, [(4, 12), (22, _POSE_POINT_AT), (_POS
 
 
 def _matches(raw: bytes, template: bytes, fixed) -> bool:
-    return len(raw) == len(template) and all(raw[a:b] == part for a, b, part in fixed)
+    if len(raw) != len(template):
+        return False
+    for start, stop, part in fixed:  # a plain loop: this runs for every lockstep message
+        if raw[start:stop] != part:
+            return False
+    return True
 
 
 def encode_stencil(samples: np.ndarray, nanoseconds: int) -> bytes:
@@ -136,15 +142,18 @@ def encode_stencil(samples: np.ndarray, nanoseconds: int) -> bytes:
 
 def decode_stencil(raw: bytes) -> tuple[int, np.ndarray] | None:
     """(stamp in ns, (3, 3) samples) of a serialized stencil Image, or None if
-    it is malformed, non-finite or negative (a field strength is never below 0)."""
-    decoded = _STENCIL.decode(raw)
-    if decoded is None:
+    it is malformed, non-finite or negative (a field strength is never below 0).
+
+    Nine floats are checked faster as a Python tuple than as an array: this
+    runs once per drone per tick."""
+    if not _matches(raw, _STENCIL.template, _STENCIL.fixed):
         return None
-    samples = decoded[1]
-    # min() >= 0 fails for NaN; a finite sum rules out infinities.
-    if not (samples.min() >= 0.0 and math.isfinite(samples.sum())):
+    values = _STENCIL_VALUES.unpack_from(raw, _STENCIL.data_at)
+    # A finite sum rules out NaN and infinities; min() then rules out negatives.
+    if not (math.isfinite(sum(values)) and min(values) >= 0.0):
         return None
-    return decoded
+    sec, nanosec = _STAMP.unpack_from(raw, _STAMP_AT)
+    return sec * NANOSECONDS + nanosec, np.array(values).reshape(3, 3)
 
 
 def decode_temperature(raw: bytes, codec: ImageCodec) -> tuple[int, np.ndarray] | None:
@@ -168,11 +177,11 @@ def decode_pose(raw: bytes, bound: float) -> tuple[int, float, float, float] | N
     well formed, finite and within [-bound, bound] (the world's sanity box)."""
     if not _matches(raw, _POSE_TEMPLATE, _POSE_FIXED):
         return None
-    sec, nanosec = _STAMP.unpack_from(raw, _STAMP_AT)
-    values = _POINT.unpack_from(raw, _POSE_POINT_AT)
-    if not all(map(math.isfinite, values)) or max(map(abs, values)) > bound:
+    x, y, z = _POINT.unpack_from(raw, _POSE_POINT_AT)
+    if not (-bound <= x <= bound and -bound <= y <= bound and -bound <= z <= bound):  # False for NaN too
         return None
-    return (sec * NANOSECONDS + nanosec, *values)
+    sec, nanosec = _STAMP.unpack_from(raw, _STAMP_AT)
+    return sec * NANOSECONDS + nanosec, x, y, z
 
 
 # Reports and commands: the fields, in order, of the one labelled dimension.

@@ -8,9 +8,12 @@ def _keep_last(depth: int, reliability=ReliabilityPolicy.RELIABLE,
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability, durability=durability)
 
 
-# The lockstep has one message in flight per drone and direction; reliable
-# delivery keeps re-sends for the rare loss at start-up only.
-LOCKSTEP = _keep_last(2)
+# The lockstep has one message in flight per drone and direction, and a
+# late answer is asked for again, so it needs no acknowledgements: best
+# effort takes a quarter off every message's CPU (no heartbeats, acknacks or
+# resend timers in Fast DDS). Subscribe with best effort (or the sensor-data
+# profile) to hear these topics.
+LOCKSTEP = _keep_last(2, ReliabilityPolicy.BEST_EFFORT)
 
 # /clock: reliable so a best-effort or reliable subscriber both match.
 CLOCK = _keep_last(1)

@@ -212,18 +212,17 @@ class SupervisorNode(Node):
             return
         # A drone is late, and after drone_timeout_s silent, once others
         # reported this tick: before any report the world may not have
-        # started the tick yet.
-        if self._first_report_at is None:
-            return
+        # started the tick yet. Asking again needs no report: when every
+        # command of a tick was lost, no drone can report at all.
         now = time.monotonic()
         pending = ~self._have & ~self.core.lost
-        if now - self._first_report_at > self.drone_timeout_s:
+        if self._first_report_at is not None and now - self._first_report_at > self.drone_timeout_s:
             silent = np.flatnonzero(pending)
             self.get_logger().error(f"drones silent for {self.drone_timeout_s} s at tick {self.tick}, lost: "
                                     f"{silent.tolist()}")
             self.core.lose(silent)
             self._complete_tick()
-        elif now - max(self._resent_at, self._first_report_at) > max(RESEND_AFTER_S, 4.0 * self._tick_wall_s):
+        elif now - self._resent_at > max(RESEND_AFTER_S, 4.0 * self._tick_wall_s):
             # Ask again: the command, and the fire's field through its drops.
             self._resent_at = now
             self.resends += 1

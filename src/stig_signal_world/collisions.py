@@ -25,6 +25,28 @@ def closest_approach_sq(start: np.ndarray, end: np.ndarray, i: np.ndarray, j: np
     return np.einsum("ij,ij->i", closest, closest)
 
 
+def _near_pairs(points: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (a, b), a < b, of the points closer than `reach`.
+
+    Sweep and prune: after sorting by x only the points within reach in x
+    are candidates, so the work grows with the pairs that are near, not with
+    N^2 (for 1000 drones, a hundredth of a full distance matrix).
+    """
+    n = len(points)
+    order = np.argsort(points[:, 0], kind="stable")
+    xs = points[order, 0]
+    # A slightly wider window cannot miss a pair to rounding; the distance test decides.
+    stop = np.searchsorted(xs, xs + reach * (1.0 + 1e-9), side="right")
+    counts = stop - np.arange(1, n + 1)
+    first = np.repeat(np.arange(n), counts)
+    second = first + 1 + np.arange(len(first)) - np.repeat(np.cumsum(counts) - counts, counts)
+    a, b = order[first], order[second]
+    gap = points[a] - points[b]
+    near = gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1] < reach * reach
+    a, b = a[near], b[near]
+    return np.minimum(a, b), np.maximum(a, b)
+
+
 def contact_pairs(start: np.ndarray, end: np.ndarray, active: np.ndarray, distance: float, max_step: float) -> np.ndarray:
     """Sorted pair codes i * N + j (i < j) of active drones in contact during the step.
 
@@ -35,14 +57,10 @@ def contact_pairs(start: np.ndarray, end: np.ndarray, active: np.ndarray, distan
     idx = np.flatnonzero(active)
     if len(idx) < 2:
         return np.empty(0, dtype=np.int64)
-    p = start[idx]
-    gap = p[:, None, :] - p[None, :, :]
-    dist2 = gap[..., 0] * gap[..., 0] + gap[..., 1] * gap[..., 1]
-    reach = distance + 2.0 * max_step
-    a, b = np.nonzero(np.triu(dist2 < reach * reach, k=1))
+    a, b = _near_pairs(start[idx], distance + 2.0 * max_step)
     i, j = idx[a], idx[b]
     touching = closest_approach_sq(start, end, i, j) < distance * distance
-    return i[touching].astype(np.int64) * n + j[touching]
+    return np.sort(i[touching].astype(np.int64) * n + j[touching])
 
 
 class CollisionCounter:

@@ -13,11 +13,21 @@ import numpy as np
 STENCIL_OFFSETS = np.array(
     [[(dx, dy) for dx in (-1.0, 0.0, 1.0)] for dy in (1.0, 0.0, -1.0)]
 )  # shape (3, 3, 2)
+_COLUMN_X = STENCIL_OFFSETS[0, :, 0]  # west to east
+_ROW_Y = STENCIL_OFFSETS[:, 0, 1]  # north to south
 
-
-# Points per block, so that a block's (points x emitters) temporaries stay
+# Elements per block, so that a block's (points x emitters) temporaries stay
 # in cache (about 2 MB) instead of being allocated afresh in main memory.
 _BLOCK_ELEMENTS = 1 << 18
+
+
+def _accumulate(dist2: np.ndarray, r_ref: float, out: np.ndarray) -> None:
+    """out = sum over the last axis of r_ref^2 / max(dist2, r_ref^2); dist2 is overwritten."""
+    r_ref2 = r_ref * r_ref
+    # Inside r_ref the quotient is r_ref^2 / r_ref^2, exactly 1.
+    np.maximum(dist2, r_ref2, out=dist2)
+    np.divide(r_ref2, dist2, out=dist2)
+    dist2.sum(axis=-1, out=out)
 
 
 def signal_strength(points: np.ndarray, emitters: np.ndarray, r_ref: float) -> np.ndarray:
@@ -30,17 +40,13 @@ def signal_strength(points: np.ndarray, emitters: np.ndarray, r_ref: float) -> n
     flat = points.reshape(-1, 2)
     out = np.empty(len(flat))
     block = max(1, _BLOCK_ELEMENTS // max(1, len(emitters)))
-    r_ref2 = r_ref * r_ref
     for start in range(0, len(flat), block):
         chunk = flat[start:start + block]
         dx = chunk[:, 0, None] - emitters[:, 0]  # (block, M)
         dy = chunk[:, 1, None] - emitters[:, 1]
         dist2 = dx * dx
         dist2 += dy * dy
-        # Inside r_ref the quotient is r_ref^2 / r_ref^2, exactly 1.
-        np.maximum(dist2, r_ref2, out=dist2)
-        np.divide(r_ref2, dist2, out=dist2)
-        dist2.sum(axis=1, out=out[start:start + block])
+        _accumulate(dist2, r_ref, out[start:start + block])
     return out.reshape(points.shape[:-1])
 
 
@@ -50,5 +56,22 @@ def stencil_points(positions: np.ndarray, dx: float) -> np.ndarray:
 
 
 def sample_stencil(positions: np.ndarray, emitters: np.ndarray, dx: float, r_ref: float) -> np.ndarray:
-    """Each drone's locally sampled field: (N, 3, 3) from positions (N, 2)."""
-    return signal_strength(stencil_points(positions, dx), emitters, r_ref)
+    """Each drone's locally sampled field: (N, 3, 3) from positions (N, 2).
+
+    The same numbers as signal_strength(stencil_points(positions, dx), ...),
+    bit for bit, at a third of the work: a stencil's three columns share
+    their x and its three rows their y, so each squared coordinate difference
+    is computed once per column or row instead of once per point.
+    """
+    out = np.empty((len(positions), 3, 3))
+    column_x = positions[:, 0, None] + dx * _COLUMN_X  # (N, 3), as in stencil_points
+    row_y = positions[:, 1, None] + dx * _ROW_Y
+    block = max(1, _BLOCK_ELEMENTS // max(1, 9 * len(emitters)))
+    for start in range(0, len(positions), block):
+        stop = start + block
+        dx2 = column_x[start:stop, :, None] - emitters[:, 0]  # (block, 3, M)
+        dx2 *= dx2
+        dy2 = row_y[start:stop, :, None] - emitters[:, 1]
+        dy2 *= dy2
+        _accumulate(dx2[:, None, :, :] + dy2[:, :, None, :], r_ref, out[start:stop])  # (block, 3, 3, M)
+    return out

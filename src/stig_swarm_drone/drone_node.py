@@ -110,9 +110,9 @@ class DroneHost:
         rows = np.array(self._rows)
         self.drones.step(np.stack(self._samples), rows)
         self._answered[rows] = self._tick
-        for row in self._rows:
-            x, y = self.drones.position[row]
-            self.nodes[row].answer(self._tick, x, y, self._altitude if self.drones.airborne[row] else 0.0)
+        altitude = np.where(self.drones.airborne[rows], self._altitude, 0.0).tolist()
+        for row, (x, y), z in zip(self._rows, self.drones.position[rows].tolist(), altitude):
+            self.nodes[row].answer(self._tick, x, y, z)
         self._rows, self._samples = [], []
 
     def flush_if_stalled(self) -> None:
