@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Throughput of both engines and of the fire model, as figures.
 
-    python scripts/benchmark.py [--drones 100 300 1000] [--sim-time 3] [--mission-sim-time 30] [--processes P]
+    python scripts/benchmark.py [--drones 100 300 1000] [--sim-time 6] [--mission-sim-time 30] [--processes P]
 
 Runs the crossing scenario at f = 30 Hz for a fixed simulated time with each
 engine (each run a fresh spawn_swarm.py process) and prints ticks per second,
@@ -117,11 +117,16 @@ def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> floa
             answered[:] = False
             for publisher in signals:
                 publisher.publish(message)
-            asked = time.monotonic()
+            asked = resent = time.monotonic()
             while not answered.all():
-                if time.monotonic() - asked > 5.0:
+                now = time.monotonic()
+                if now - asked > 5.0:
                     raise RuntimeError("an echo host stopped answering")
-                executor.spin_once(timeout_sec=0.1)
+                if now - resent > 0.25:  # best effort: ask again, as the world does
+                    resent = now
+                    for i in np.flatnonzero(~answered):
+                        signals[i].publish(message)
+                executor.spin_once(timeout_sec=0.05)
             ticks += 1
         return ticks / (time.perf_counter() - started)
     finally:
@@ -153,7 +158,7 @@ def print_rows(rows) -> dict:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--drones", type=int, nargs="+", default=[100, 300, 1000])
-    parser.add_argument("--sim-time", type=float, default=3.0, help="simulated seconds per crossing run (default 3)")
+    parser.add_argument("--sim-time", type=float, default=6.0, help="simulated seconds per crossing run (default 6)")
     parser.add_argument("--mission-sim-time", type=float, default=30.0,
                         help="simulated seconds of each mission run (default 30; 0 skips the mission)")
     parser.add_argument("--processes", type=int, help="drone host processes for the ros engine (default: auto)")

@@ -248,3 +248,31 @@ def test_the_graph_shows_plain_ros_topics_and_one_node_per_drone(spawn, tmp_path
         probe.destroy_node()
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=60)
+
+
+def test_the_world_gets_a_cpu_of_its_own_when_there_are_two(monkeypatch):
+    from stig_mission.spawner import cpu_split
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 2, 5})
+    assert cpu_split() == ({5}, {0, 2})
+    monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {3})
+    assert cpu_split() is None
+
+
+def test_the_world_runs_on_its_own_cpu(tmp_path):
+    """In a real run the world's process is pinned apart from the drone hosts."""
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("needs two CPUs")
+    proc = subprocess.Popen([sys.executable, str(SPAWN), "-n", "4", "--scenario", "crossing", "--max-sim-time", "60",
+                             "--real-time", "--output", str(tmp_path / "run")], env=environment(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        world = child_running(proc, "stig_signal_world")
+        host = child_running(proc, "stig_swarm_drone.host")
+        deadline = time.monotonic() + 30.0  # each pins itself once set up
+        while len(os.sched_getaffinity(world)) > 1 or os.sched_getaffinity(world) & os.sched_getaffinity(host):
+            assert time.monotonic() < deadline, "the world never got a CPU of its own"
+            time.sleep(0.1)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=60)

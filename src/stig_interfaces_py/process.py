@@ -6,6 +6,7 @@ stderr.
 """
 
 import json
+import os
 import signal
 import sys
 from contextlib import contextmanager
@@ -13,6 +14,9 @@ from contextlib import contextmanager
 import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
+
+# Set by the spawner: the CPUs ("1" or "0,2") this process keeps to once it spins.
+CPUS_VARIABLE = "STIG_SWARM_CPUS"
 
 
 class NodeProcess:
@@ -34,6 +38,9 @@ class NodeProcess:
         handlers to run; EventsExecutor.spin() (rclpy 7.1.6) busy-loops without
         running callbacks, and does not return on rclpy's own handlers.
         """
+        cpus = os.environ.get(CPUS_VARIABLE)
+        if cpus:
+            os.sched_setaffinity(0, {int(cpu) for cpu in cpus.split(",")})
         while not self.interrupted and not until():
             self.executor.spin_once(timeout_sec=0.01)
             after_each()

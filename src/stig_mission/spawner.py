@@ -25,6 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 import stig_interfaces_py
+from stig_interfaces_py.process import CPUS_VARIABLE
 from stig_interfaces_py.topics import CLOCK
 from stig_mission.factory import signal_world
 from stig_mission.inprocess import run_inprocess
@@ -117,6 +118,24 @@ def _die_with_parent() -> None:
     ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def cpu_split() -> tuple[set[int], set[int]] | None:
+    """(the world's CPU, everyone else's) out of the CPUs this process may
+    use, or None with fewer than two. The world is the lockstep's one serial
+    step: every tick waits for its field and its hundreds of messages, so it
+    gets a CPU that no drone host preempts (on 2 cores, 10-20% more ticks
+    per second at N = 100)."""
+    cpus = sorted(os.sched_getaffinity(0))
+    return ({cpus[-1]}, set(cpus[:-1])) if len(cpus) >= 2 else None
+
+
+def _pinned(popen: dict, cpus: set[int] | None) -> dict:
+    """Popen arguments for a child that pins itself to `cpus` once it is set
+    up (process.CPUS_VARIABLE): start-up, mostly imports, still uses every CPU."""
+    if cpus is None:
+        return popen
+    return {**popen, "env": {**popen["env"], CPUS_VARIABLE: ",".join(map(str, sorted(cpus)))}}
+
+
 def child_environment() -> dict:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")  # loopback unless the user chose otherwise
@@ -203,16 +222,18 @@ def run_ros(config: dict, args, output: Path, launch_time: float, received: list
     logs = output / "logs"
     logs.mkdir(exist_ok=True)
     shm_before = shm_files()
+    split = cpu_split()
+    world_cpus, other_cpus = split if split else (None, None)
     popen = dict(env=child_environment(), start_new_session=True, preexec_fn=_die_with_parent)
     config_arg = ["--config", str(config_file)]
 
     lines = queue.Queue()
 
-    def start_reporting(name: str, module: str, *extra: str) -> subprocess.Popen:
+    def start_reporting(name: str, module: str, *extra: str, cpus=other_cpus) -> subprocess.Popen:
         """A child that speaks JSON lines on stdout, read into `lines`."""
         with open(logs / f"{name}.log", "w") as log:
             proc = subprocess.Popen([sys.executable, "-m", module, *config_arg, *extra], stdout=subprocess.PIPE,
-                                    stderr=log, text=True, **popen)
+                                    stderr=log, text=True, **_pinned(popen, cpus))
 
         def read():
             for line in proc.stdout:
@@ -223,7 +244,7 @@ def run_ros(config: dict, args, output: Path, launch_time: float, received: list
         return proc
 
     reporting = {"world": start_reporting("world", "stig_signal_world", "--trajectory", str(output / TRAJECTORY),
-                                          *(["--real-time"] if args.real_time else []))}
+                                          *(["--real-time"] if args.real_time else []), cpus=world_cpus)}
     if config["scenario"] == "firefighting":
         reporting["supervisor"] = start_reporting("supervisor", "stig_mission.supervisor_node",
                                                   "--snapshots", str(output / SNAPSHOTS))
@@ -233,7 +254,8 @@ def run_ros(config: dict, args, output: Path, launch_time: float, received: list
     for k, ids in enumerate(split_drones(config["drones"], processes)):
         with open(logs / f"host_{k}.log", "w") as host_log:
             cmd = [sys.executable, "-m", "stig_swarm_drone.host", *config_arg, "--drones", f"{ids.start}-{ids.stop - 1}"]
-            hosts.append((ids, subprocess.Popen(cmd, stdout=host_log, stderr=subprocess.STDOUT, **popen)))
+            hosts.append((ids, subprocess.Popen(cmd, stdout=host_log, stderr=subprocess.STDOUT,
+                                                **_pinned(popen, other_cpus))))
 
     progress = Progress(config)
     results, failure, reported_exit = {}, None, set()

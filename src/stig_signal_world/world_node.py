@@ -32,6 +32,9 @@ from stig_mission.factory import max_ticks, signal_world
 
 PUBLISH_CHUNKS = 4
 RESEND_AFTER_S = 0.25  # least wall time before a missing answer is asked for again
+# At the first tick, sooner: best-effort signals that reach a drone before
+# its reader has matched the world's writer are dropped.
+FIRST_RESEND_AFTER_S = 0.02
 WATCHDOG_PERIOD_S = 0.05
 
 
@@ -128,6 +131,8 @@ class WorldNode(Node):
             for row, i in enumerate(chunk.tolist()):
                 self._signals[i] = encode_stencil(samples[row], stamp)
                 self._signal_pubs[i].publish(self._signals[i])
+        if self.world.tick == 0:  # a first measure of a tick, for asking again
+            self._tick_wall_s = time.monotonic() - self._asked_at
 
     @staticmethod
     def _spread_order(n: int) -> np.ndarray:
@@ -207,7 +212,8 @@ class WorldNode(Node):
             self._pending[:] = False
             self._pending_count = 0
             self._complete_if_answered()
-        elif now - self._resent_at > max(RESEND_AFTER_S, 4.0 * self._tick_wall_s):
+        elif now - self._resent_at > max(FIRST_RESEND_AFTER_S if self.world.tick == 0 else RESEND_AFTER_S,
+                                         4.0 * self._tick_wall_s):
             # Large swarms take longer per tick: ask again only when an
             # answer is late by the tick's own measure.
             self._resent_at = now
