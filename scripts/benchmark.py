@@ -10,7 +10,8 @@ then the same for the first seconds of the 100-drone firefighting mission
 (take-off, water, the fight: every tick has four messages per drone).
 It also measures the transport's own ceiling: the same lockstep of one
 message per drone each way, on the same topics and QoS, with no computation
-at all (hosts echo a fixed answer).
+at all (hosts echo a fixed answer), and the CPU time that costs a tick; and
+times the world's kernels and the per-message decoding alone.
 """
 
 import argparse
@@ -28,6 +29,9 @@ import numpy as np
 from tqdm import tqdm
 
 from stig_fire_sim.benchmark import benchmark_fire_step
+from stig_interfaces_py.conversions import decode_pose, decode_stencil, encode_pose, encode_stencil
+from stig_signal_world.collisions import contact_pairs
+from stig_signal_world.field import sample_stencil
 
 SPAWN = Path(__file__).resolve().parent / "spawn_swarm.py"
 
@@ -53,7 +57,6 @@ def echo_host(ids: range) -> None:
     from sensor_msgs.msg import Image
 
     from stig_interfaces_py import qos, topics
-    from stig_interfaces_py.conversions import encode_pose
     from stig_interfaces_py.process import node_process
     from stig_swarm_drone.drone_node import LEAN_NODE
 
@@ -67,15 +70,21 @@ def echo_host(ids: range) -> None:
         process.spin()
 
 
-def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> float:
-    """Lockstep ticks per second with no computation on either side."""
+def cpu_seconds(pid: int) -> float:
+    """User and system CPU time of a process so far, all its threads."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> tuple[float, float]:
+    """Lockstep ticks per second with no computation on either side, and the
+    CPU time a tick costs (ms, this process and the echo hosts together)."""
     import rclpy
     from geometry_msgs.msg import PointStamped
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import Image
 
     from stig_interfaces_py import qos, topics
-    from stig_interfaces_py.conversions import encode_stencil
     from stig_mission.spawner import FASTDDS_PROFILE, split_drones
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -112,6 +121,8 @@ def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> floa
             asked = time.monotonic()
             while not answered.all() and time.monotonic() - asked < 0.25:
                 executor.spin_once(timeout_sec=0.05)
+        pids = [os.getpid()] + [host.pid for host in hosts]
+        cpu_before = sum(map(cpu_seconds, pids))
         ticks, started = 0, time.perf_counter()
         while time.perf_counter() - started < seconds:
             answered[:] = False
@@ -128,7 +139,8 @@ def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> floa
                         signals[i].publish(message)
                 executor.spin_once(timeout_sec=0.05)
             ticks += 1
-        return ticks / (time.perf_counter() - started)
+        rate = ticks / (time.perf_counter() - started)
+        return rate, (sum(map(cpu_seconds, pids)) - cpu_before) / ticks * 1e3
     finally:
         for host in hosts:
             host.terminate()
@@ -136,6 +148,30 @@ def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> floa
         node.destroy_node()
         executor.shutdown()
         rclpy.try_shutdown(context=context)
+
+
+def mean_seconds(call, repeats: int) -> float:
+    started = time.perf_counter()
+    for _ in range(repeats):
+        call()
+    return (time.perf_counter() - started) / repeats
+
+
+def core_timings() -> list[str]:
+    """The world's two numpy kernels a tick and the per-message decoding, timed alone."""
+    rng = np.random.default_rng(0)
+    lines = []
+    for n in (100, 1000):
+        start = rng.uniform(0.0, 100.0, (n, 2))
+        end = start + rng.normal(0.0, 0.2, (n, 2))
+        repeats = 200 if n == 100 else 10
+        field = mean_seconds(lambda: sample_stencil(start, start, 0.1, 0.1), repeats)
+        pairs = mean_seconds(lambda: contact_pairs(start, end, np.ones(n, dtype=bool), 0.5, 0.34), repeats)
+        lines.append(f"world kernels at N = {n}: field {field * 1e3:.2f} ms, collision pairs {pairs * 1e3:.2f} ms a tick")
+    signal, pose = encode_stencil(np.ones((3, 3)), 0), encode_pose(1.0, 2.0, 10.0, 0)
+    lines.append(f"decoding one message: signal {mean_seconds(lambda: decode_stencil(signal), 20000) * 1e6:.1f} us, "
+                 f"pose {mean_seconds(lambda: decode_pose(pose, 1e3), 20000) * 1e6:.1f} us")
+    return lines
 
 
 def total_memory(result: dict) -> float:
@@ -193,12 +229,15 @@ def main() -> int:
     rate = print_rows(rows)
     for n in args.drones:
         print(f"N = {n}: in-process is {rate[n, 'inprocess'] / rate[n, 'ros']:.1f}x the distributed engine; "
-              f"the transport alone (no computation) tops out at {ceiling[n]:.0f} ticks/s")
+              f"the transport alone (no computation) tops out at {ceiling[n][0]:.0f} ticks/s, "
+              f"{ceiling[n][1]:.1f} ms of CPU a tick")
     if mission:
         print(f"firefighting mission, f = 30 Hz, v = 10 m/s, the first {args.mission_sim_time:g} s")
         mission_rate = print_rows(mission)
         print(f"N = 100: in-process is {mission_rate[100, 'inprocess'] / mission_rate[100, 'ros']:.1f}x the "
               "distributed engine")
+    for line in core_timings():
+        print(line)
     fire = benchmark_fire_step(200)
     print(f"fire model: {fire['ms_per_step']:.2f} ms per step on a {fire['grid'][0]} x {fire['grid'][1]} grid "
           f"(a tick at 80 Hz is 12.5 ms)")

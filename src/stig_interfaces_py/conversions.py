@@ -79,6 +79,12 @@ def pose_message(x: float, y: float, altitude: float, stamp: Time) -> PointStamp
     return msg
 
 
+def _stamp_of(raw: bytes) -> int:
+    """header.stamp in ns of a serialized stamped message."""
+    sec, nanosec = _STAMP.unpack_from(raw, _STAMP_AT)
+    return sec * NANOSECONDS + nanosec
+
+
 def _fixed_spans(template: bytes, variable: list[tuple[int, int]]) -> list[tuple[int, int, bytes]]:
     """The byte spans of a template outside the variable fields and padding."""
     spans, at = [], 0
@@ -113,9 +119,8 @@ class ImageCodec:
         """(stamp in ns, values viewing `raw`), or None if malformed."""
         if not _matches(raw, self.template, self.fixed):
             return None
-        sec, nanosec = _STAMP.unpack_from(raw, _STAMP_AT)
         values = np.frombuffer(raw, dtype=np.float64, offset=self.data_at).reshape(self.shape)
-        return sec * NANOSECONDS + nanosec, values
+        return _stamp_of(raw), values
 
 
 _STENCIL = ImageCodec(3, 3)
@@ -152,8 +157,7 @@ def decode_stencil(raw: bytes) -> tuple[int, np.ndarray] | None:
     # A finite sum rules out NaN and infinities; min() then rules out negatives.
     if not (math.isfinite(sum(values)) and min(values) >= 0.0):
         return None
-    sec, nanosec = _STAMP.unpack_from(raw, _STAMP_AT)
-    return sec * NANOSECONDS + nanosec, np.array(values).reshape(3, 3)
+    return _stamp_of(raw), np.array(values).reshape(3, 3)
 
 
 def decode_temperature(raw: bytes, codec: ImageCodec) -> tuple[int, np.ndarray] | None:
@@ -180,8 +184,7 @@ def decode_pose(raw: bytes, bound: float) -> tuple[int, float, float, float] | N
     x, y, z = _POINT.unpack_from(raw, _POSE_POINT_AT)
     if not (-bound <= x <= bound and -bound <= y <= bound and -bound <= z <= bound):  # False for NaN too
         return None
-    sec, nanosec = _STAMP.unpack_from(raw, _STAMP_AT)
-    return sec * NANOSECONDS + nanosec, x, y, z
+    return _stamp_of(raw), x, y, z
 
 
 # Reports and commands: the fields, in order, of the one labelled dimension.

@@ -32,7 +32,8 @@ class NodeProcess:
 
     def spin(self, until=lambda: False, after_each=lambda: None) -> None:
         """Runs callbacks until `until()` holds or SIGINT/SIGTERM arrives;
-        `after_each()` runs after every callback and every idle 0.01 s.
+        `after_each()` runs after every callback and every idle 0.01 s. The
+        process first keeps to the CPUs in CPUS_VARIABLE, if the spawner set it.
 
         Bounded spin_once calls return often enough for Python's signal
         handlers to run; EventsExecutor.spin() (rclpy 7.1.6) busy-loops without
