@@ -8,9 +8,10 @@ engine (each run a fresh spawn_swarm.py process) and prints ticks per second,
 real-time factor and peak memory, and the in-process / distributed ratio;
 then the same for the first seconds of the 100-drone firefighting mission
 (take-off, water, the fight: every tick has four messages per drone).
-It also measures the transport's own ceiling: the same lockstep of one
-message per drone each way, on the same topics and QoS, with no computation
-at all (hosts echo a fixed answer), and the CPU time that costs a tick; and
+It also measures the transport's own ceiling: the same lockstep of a signal
+per drone and an answer per host, on the same topics and QoS, with no
+computation at all (hosts echo fixed poses), and the CPU time that costs a
+tick; and
 times the world's kernels and the per-message decoding alone.
 """
 
@@ -26,10 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import PointCloud2
 from tqdm import tqdm
 
 from stig_fire_sim.benchmark import benchmark_fire_step
-from stig_interfaces_py.conversions import decode_pose, decode_stencil, encode_pose, encode_stencil
+from stig_interfaces_py.conversions import (POSE_POINT, cloud_message, decode_stencil, encode_stencil, read_poses,
+                                            tick_stamp)
 from stig_signal_world.collisions import contact_pairs
 from stig_signal_world.field import sample_stencil
 
@@ -51,22 +55,32 @@ def run(scenario: str, engine: str, drones: int, sim_time: float, processes: int
 
 
 def echo_host(ids: range) -> None:
-    """Drone-like nodes that answer every signal with a fixed pose at once."""
+    """Drone-like nodes whose host answers with fixed poses once each of
+    them has a signal."""
     import rclpy
-    from geometry_msgs.msg import PointStamped
     from sensor_msgs.msg import Image
 
     from stig_interfaces_py import qos, topics
     from stig_interfaces_py.process import node_process
-    from stig_swarm_drone.drone_node import LEAN_NODE
+    from stig_swarm_drone.drone_node import LEAN_NODE, host_node
 
-    answer = encode_pose(1.0, 2.0, 10.0, 0)
+    poses = np.zeros(len(ids), dtype=POSE_POINT)
+    poses["drone"] = ids
+    answer = cloud_message(poses, tick_stamp(0, 30.0))
+    signalled = set()
     with node_process() as process:
+        publisher = process.add(host_node(np.asarray(ids))).create_publisher(PointCloud2, topics.DRONE_POSES,
+                                                                              qos.LOCKSTEP)
+
+        def on_signal(i):
+            signalled.add(i)
+            if len(signalled) == len(ids):
+                signalled.clear()
+                publisher.publish(answer)
+
         for i in ids:
             node = process.add(rclpy.create_node("drone", namespace=topics.drone_namespace(i), **LEAN_NODE))
-            pose = node.create_publisher(PointStamped, topics.POSE, qos.LOCKSTEP)
-            node.create_subscription(Image, topics.SIGNAL, lambda _raw, pose=pose: pose.publish(answer),
-                                     qos.LOCKSTEP, raw=True)
+            node.create_subscription(Image, topics.SIGNAL, lambda _raw, i=i: on_signal(i), qos.LOCKSTEP, raw=True)
         process.spin()
 
 
@@ -80,7 +94,6 @@ def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> tupl
     """Lockstep ticks per second with no computation on either side, and the
     CPU time a tick costs (ms, this process and the echo hosts together)."""
     import rclpy
-    from geometry_msgs.msg import PointStamped
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import Image
 
@@ -100,15 +113,13 @@ def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> tupl
     executor.add_node(node)
     answered = np.zeros(drones, dtype=bool)
 
-    def on_pose(i):
-        answered[i] = True
+    def on_poses(msg):
+        answered[read_poses(msg, drones, 1e3)[1]] = True
 
     try:
         signals = [node.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
                    for i in range(drones)]
-        for i in range(drones):
-            node.create_subscription(PointStamped, topics.drone_topic(i, topics.POSE),
-                                     lambda _raw, i=i: on_pose(i), qos.LOCKSTEP, raw=True)
+        node.create_subscription(PointCloud2, topics.DRONE_POSES, on_poses, qos.lockstep_gather(drones))
         message = encode_stencil(np.ones((3, 3)), 0)
         # Warm up: the first messages after discovery can be lost, so ask
         # again until every host has answered once.
@@ -168,9 +179,13 @@ def core_timings() -> list[str]:
         field = mean_seconds(lambda: sample_stencil(start, start, 0.1, 0.1), repeats)
         pairs = mean_seconds(lambda: contact_pairs(start, end, np.ones(n, dtype=bool), 0.5, 0.34), repeats)
         lines.append(f"world kernels at N = {n}: field {field * 1e3:.2f} ms, collision pairs {pairs * 1e3:.2f} ms a tick")
-    signal, pose = encode_stencil(np.ones((3, 3)), 0), encode_pose(1.0, 2.0, 10.0, 0)
+    signal = encode_stencil(np.ones((3, 3)), 0)
+    poses = np.zeros(25, dtype=POSE_POINT)
+    poses["drone"] = np.arange(25)
+    answer = serialize_message(cloud_message(poses, tick_stamp(0, 30.0)))
     lines.append(f"decoding one message: signal {mean_seconds(lambda: decode_stencil(signal), 20000) * 1e6:.1f} us, "
-                 f"pose {mean_seconds(lambda: decode_pose(pose, 1e3), 20000) * 1e6:.1f} us")
+                 f"a host's answer for 25 drones (with rclpy's deserialization) "
+                 f"{mean_seconds(lambda: read_poses(deserialize_message(answer, PointCloud2), 100, 1e3), 5000) * 1e6:.1f} us")
     return lines
 
 

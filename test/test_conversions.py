@@ -1,21 +1,20 @@
 """Raw CDR codecs of the lockstep's messages, checked against rclpy's serializer; tick stamps; the
-mission's once-a-tick messages."""
+hosts' answers and the mission's once-a-tick messages."""
 
 from fractions import Fraction
 
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PointStamped
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Image, PointCloud2
 from std_msgs.msg import Float64MultiArray
 
-from stig_interfaces_py.conversions import (COMMAND, COMMAND_FIELDS, NANOSECONDS, REPORT, REPORT_FIELDS, ImageCodec,
-                                            decode_pose, decode_stencil, decode_temperature, drops_message,
-                                            encode_pose, encode_stencil, image_message, nanoseconds_tick,
-                                            phase_message, pose_message, read_drops, read_phase, record_message,
+from stig_interfaces_py.conversions import (COMMAND, COMMAND_FIELDS, NANOSECONDS, POSE_POINT, REPORT, REPORT_FIELDS,
+                                            ImageCodec, cloud_message, decode_stencil, decode_temperature,
+                                            drops_message, encode_stencil, image_message, nanoseconds_tick,
+                                            phase_message, read_drops, read_phase, read_poses, record_message,
                                             stencil_message, tick_nanoseconds, tick_stamp)
 
 BOUND = 1000.0
@@ -27,8 +26,6 @@ STAMPS = [0, 1, 33_333_333, NANOSECONDS, 12 * NANOSECONDS + 999_999_999, 3_333_3
 # Image: stamp 4-11, frame_id length 12-15, "world\0" 16-21, pad 22-23, height, width 24-31,
 # encoding length 32-35, "64FC1\0" 36-41, is_bigendian 42, pad 43, step 44-47, data length 48-51, data 52-123.
 STENCIL_PADDING = [22, 23, 43]
-# PointStamped: stamp 4-11, frame_id 12-21, pad 22-27 (x is 8-aligned at payload offset 24), x, y, z 28-51.
-POSE_PADDING = list(range(22, 28))
 
 
 def same_but_padding(a: bytes, b: bytes, padding) -> bool:
@@ -54,14 +51,6 @@ def hand_built_image(values, frame="world", encoding="64FC1", height=3, width=3,
     msg.height, msg.width, msg.encoding, msg.is_bigendian = height, width, encoding, 0
     msg.step = width * 8
     msg.data = np.asarray(values, dtype=np.float64).tobytes()
-    return msg
-
-
-def hand_built_point(x, y, z, frame="world", stamp=Time()):
-    msg = PointStamped()
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame
-    msg.point.x, msg.point.y, msg.point.z = x, y, z
     return msg
 
 
@@ -142,53 +131,69 @@ def test_stencil_rejects_a_big_endian_image_and_truncated_bytes():
     assert decode_stencil(b"") is None
 
 
-def test_stencil_rejects_a_pose():
-    assert decode_stencil(encode_pose(1.0, 2.0, 3.0, 0)) is None
+def test_stencil_rejects_a_host_answer():
+    assert decode_stencil(serialize_message(cloud_message(poses([0], [(1.0, 2.0, 3.0)]), Time()))) is None
 
 
-# ---- pose ---------------------------------------------------------------------------------------------------
+# ---- a host's answer ----------------------------------------------------------------------------------------
+
+def poses(ids, xyz):
+    points = np.zeros(len(ids), dtype=POSE_POINT)
+    points["drone"] = ids
+    for k, name in enumerate("xyz"):
+        points[name] = np.asarray(xyz, dtype=float).reshape(-1, 3)[:, k]
+    return points
+
+
+def through_rclpy(msg):
+    return deserialize_message(serialize_message(msg), PointCloud2)
+
 
 @pytest.mark.parametrize("ns", STAMPS)
-@pytest.mark.parametrize("xyz", [(0.0, 0.0, 0.0), (12.5, -3.25, 10.0), (-999.0, 1000.0, 0.1)])
-def test_pose_round_trip_and_rclpy_agree(ns, xyz):
-    raw = encode_pose(*xyz, ns)
-    assert decode_pose(raw, BOUND) == (ns, *xyz)
-    assert len(raw) == 52
-    assert same_but_padding(raw, serialize_message(pose_message(*xyz, time_of(ns))), POSE_PADDING)
-    msg = deserialize_message(raw, PointStamped)
-    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == divmod(ns, NANOSECONDS)
-    assert msg.header.frame_id == "world"
-    assert (msg.point.x, msg.point.y, msg.point.z) == xyz
+def test_host_answer_round_trips_through_rclpy(ns):
+    xyz = [(12.5, -3.25, 10.0), (-999.0, 1000.0, 0.0), (0.0, 0.0, 0.1)]
+    msg = through_rclpy(cloud_message(poses([7, 2, 99], xyz), time_of(ns)))
+    stamp, ids, decoded = read_poses(msg, 100, BOUND)
+    assert stamp == ns and ids.tolist() == [7, 2, 99] and np.array_equal(decoded, xyz)
+    assert msg.header.frame_id == "world" and msg.point_step == 32 and msg.width == 3
+    assert [(f.name, f.offset, f.datatype) for f in msg.fields] == [("x", 0, 8), ("y", 8, 8), ("z", 16, 8),
+                                                                     ("drone", 24, 6)]  # FLOAT64, UINT32
 
 
-def test_a_pose_serialized_by_rclpy_from_a_plain_message_decodes():
-    raw = serialize_message(hand_built_point(0.1, 0.2, 0.3, stamp=Time(sec=3, nanosec=9)))
-    assert decode_pose(raw, BOUND) == (3 * NANOSECONDS + 9, 0.1, 0.2, 0.3)
+def test_a_host_answer_for_no_drone_is_well_formed():
+    stamp, ids, xyz = read_poses(cloud_message(poses([], []), time_of(5)), 100, BOUND)
+    assert stamp == 5 and ids.shape == (0,) and xyz.shape == (0, 3)
 
 
 @pytest.mark.parametrize("xyz", [
     (np.nan, 0.0, 0.0), (0.0, np.nan, 0.0), (0.0, 0.0, np.nan), (np.inf, 0.0, 0.0), (0.0, -np.inf, 0.0),
     (1000.5, 0.0, 0.0), (0.0, -1001.0, 0.0), (0.0, 0.0, 2000.0),
 ])
-def test_pose_rejects_non_finite_and_out_of_bound(xyz):
-    assert decode_pose(encode_pose(*xyz, 0), BOUND) is None
-    assert decode_pose(serialize_message(hand_built_point(*xyz)), BOUND) is None
+def test_host_answer_rejects_non_finite_and_out_of_bound(xyz):
+    assert read_poses(cloud_message(poses([0, 1], [(1.0, 2.0, 3.0), xyz]), Time()), 100, BOUND) is None
 
 
-def test_pose_on_the_bound_is_accepted():
-    assert decode_pose(encode_pose(-BOUND, BOUND, 0.0, 1), BOUND) == (1, -BOUND, BOUND, 0.0)
+def test_host_answer_on_the_bound_is_accepted():
+    assert read_poses(cloud_message(poses([3], [(-BOUND, BOUND, 0.0)]), Time()), 100, BOUND)[2].tolist() == [
+        [-BOUND, BOUND, 0.0]]
 
 
-@pytest.mark.parametrize("frame", ["map", "worl", "World", ""])
-def test_pose_rejects_another_frame(frame):
-    assert decode_pose(serialize_message(hand_built_point(1.0, 2.0, 3.0, frame=frame)), BOUND) is None
+def test_host_answer_rejects_unknown_and_repeated_drones():
+    assert read_poses(cloud_message(poses([100], [(1.0, 2.0, 3.0)]), Time()), 100, BOUND) is None
+    assert read_poses(cloud_message(poses([4, 4], [(1.0, 2.0, 3.0)] * 2), Time()), 100, BOUND) is None
 
 
-def test_pose_rejects_a_stencil_and_truncated_bytes():
-    assert decode_pose(encode_stencil(np.ones((3, 3)), 0), BOUND) is None
-    raw = encode_pose(1.0, 2.0, 3.0, 0)
-    assert decode_pose(raw[:-1], BOUND) is None
-    assert decode_pose(raw + b"\0", BOUND) is None
+def test_host_answer_rejects_other_layouts_and_frames():
+    good = cloud_message(poses([1], [(1.0, 2.0, 3.0)]), Time())
+    assert read_poses(good, 100, BOUND) is not None
+    assert read_poses(drops_message(np.ones((1, 3)), Time()), 100, BOUND) is None
+    for change in (lambda m: setattr(m.header, "frame_id", "map"), lambda m: setattr(m.fields[3], "datatype", 7),
+                   lambda m: setattr(m.fields[0], "offset", 8), lambda m: setattr(m, "is_bigendian", True),
+                   lambda m: setattr(m, "data", bytes(m.data)[:-1]), lambda m: setattr(m, "width", 2),
+                   lambda m: setattr(m, "point_step", 24)):
+        msg = through_rclpy(good)
+        change(msg)
+        assert read_poses(msg, 100, BOUND) is None
 
 
 # ---- ticks --------------------------------------------------------------------------------------------------
@@ -231,10 +236,6 @@ def test_decoders_ignore_the_content_of_padding_bytes(fill):
         raw[at] = fill
     stamp, decoded = decode_stencil(bytes(raw))
     assert stamp == 17 and np.array_equal(decoded, values)
-    raw = bytearray(encode_pose(1.0, 2.0, 3.0, 17))
-    for at in POSE_PADDING:
-        raw[at] = fill
-    assert decode_pose(bytes(raw), BOUND) == (17, 1.0, 2.0, 3.0)
 
 
 @pytest.mark.parametrize("at", [0, 1, 12, 16, 20, 21, 24, 28, 32, 36, 40, 41, 42, 44, 48])

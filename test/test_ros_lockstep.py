@@ -2,12 +2,12 @@
 nodes on a private context, driven by an EventsExecutor with bounded waits."""
 
 import numpy as np
-from geometry_msgs.msg import PointStamped
 from ros_graph import graph  # noqa: F401 (a fixture)
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import Image, PointCloud2
 
 from stig_interfaces_py import qos, topics
-from stig_interfaces_py.conversions import decode_pose, encode_pose, encode_stencil, tick_nanoseconds
+from stig_interfaces_py.conversions import (POSE_POINT, cloud_message, encode_stencil, read_poses, tick_nanoseconds,
+                                            tick_stamp)
 from stig_mission.factory import drone_group
 from stig_mission.inprocess import run_inprocess
 from stig_mission.scenario import load_config
@@ -20,16 +20,17 @@ def small_config(**overrides):
     return load_config("crossing", {"drones": 6, "max_sim_time": 40.0, **overrides})
 
 
-def probe_drone(graph, drone_id):
-    """A test node in the world's place for one drone: a publisher of its
-    signal and the raw poses it answers with, after discovery both ways."""
+def probe_host(graph, drone_ids):
+    """A test node in the world's place for a host: publishers of its drones'
+    signals and the answers it sends (stamp, ids, x y z), after discovery both ways."""
     probe = graph.node("probe")
-    signal = probe.create_publisher(Image, topics.drone_topic(drone_id, topics.SIGNAL), qos.LOCKSTEP)
+    signals = [probe.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP) for i in drone_ids]
     answers = []
-    poses = probe.create_subscription(PointStamped, topics.drone_topic(drone_id, topics.POSE), answers.append,
-                                      qos.LOCKSTEP, raw=True)
-    graph.spin_until(lambda: signal.get_subscription_count() == 1 and poses.get_publisher_count() == 1, 10.0)
-    return signal, answers
+    poses = probe.create_subscription(PointCloud2, topics.DRONE_POSES,
+                                      lambda msg: answers.append(read_poses(msg, 1000, 1e3)), qos.lockstep_gather(10))
+    graph.spin_until(lambda: all(s.get_subscription_count() == 1 for s in signals)
+                     and poses.get_publisher_count() == 1, 10.0)
+    return signals, answers
 
 
 def test_distributed_run_matches_inprocess_engine(graph):
@@ -60,11 +61,12 @@ def test_world_rejects_invalid_poses_and_loses_a_drone_that_sends_only_those(gra
     world = graph.add(WorldNode(config, drone_timeout_s=1.0, context=graph.context))
     graph.host(config, [1])
     impostor = graph.node("impostor")
-    bad_pose = impostor.create_publisher(PointStamped, topics.drone_topic(0, topics.POSE), qos.LOCKSTEP)
+    bad_poses = impostor.create_publisher(PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
 
     def answer_with_nan(_raw):
-        stamp = tick_nanoseconds(world.world.tick + 1, config["freq"])
-        bad_pose.publish(encode_pose(float("nan"), 1.0, 10.0, stamp))
+        pose = np.zeros(1, dtype=POSE_POINT)
+        pose["x"], pose["y"], pose["z"] = float("nan"), 1.0, 10.0
+        bad_poses.publish(cloud_message(pose, tick_stamp(world.world.tick + 1, config["freq"])))
 
     impostor.create_subscription(Image, topics.drone_topic(0, topics.SIGNAL), answer_with_nan, qos.LOCKSTEP, raw=True)
     graph.spin_until(lambda: world.world.tick >= 1, 20.0)
@@ -75,7 +77,7 @@ def test_world_rejects_invalid_poses_and_loses_a_drone_that_sends_only_those(gra
 def test_drone_ignores_malformed_signals_and_answers_a_repeat_with_the_same_pose(graph):
     config = small_config(drones=1)
     graph.host(config, [0])
-    signal, answers = probe_drone(graph, 0)
+    (signal,), answers = probe_host(graph, [0])
     good = np.full((3, 3), 0.01)
     for bad in (np.full((3, 3), np.nan), np.full((3, 3), np.inf), -good):
         signal.publish(encode_stencil(bad, 0))
@@ -86,18 +88,37 @@ def test_drone_ignores_malformed_signals_and_answers_a_repeat_with_the_same_pose
     graph.spin_until(lambda: len(answers) == 1, 10.0)
     signal.publish(encode_stencil(good, 0))  # the world asking again for tick 0
     graph.spin_until(lambda: len(answers) == 2, 10.0)
-    assert answers[0] == answers[1]
-    stamp, _, _, altitude = decode_pose(answers[0], 1e3)
-    assert stamp == tick_nanoseconds(1, config["freq"]) and altitude == config["swarm"]["altitude"]
+    (stamp, ids, xyz), repeated = answers
+    assert stamp == repeated[0] and np.array_equal(ids, repeated[1]) and np.array_equal(xyz, repeated[2])
+    assert stamp == tick_nanoseconds(1, config["freq"]) and ids.tolist() == [0]
+    assert xyz[0, 2] == config["swarm"]["altitude"]
+
+
+def test_a_host_answers_for_its_drones_in_one_message_and_a_repeat_for_the_drone_asked(graph):
+    config = small_config(drones=3)
+    graph.host(config, [0, 1, 2])
+    signals, answers = probe_host(graph, [0, 1, 2])
+    for signal in signals:
+        signal.publish(encode_stencil(np.full((3, 3), 0.01), 0))
+    graph.spin_until(lambda: answers, 10.0)
+    graph.spin_for(0.2)
+    (_, ids, xyz), = answers  # one message, its drones in the order their signals came
+    assert sorted(ids.tolist()) == [0, 1, 2]
+    together = drone_group(config, [0, 1, 2])
+    together.step(np.full((3, 3, 3), 0.01))
+    assert np.array_equal(xyz[:, :2], together.position[ids])
+    signals[1].publish(encode_stencil(np.full((3, 3), 0.01), 0))
+    graph.spin_until(lambda: len(answers) == 2, 10.0)
+    assert answers[1][1].tolist() == [1] and np.array_equal(answers[1][2], xyz[ids == 1])
 
 
 def test_a_host_whose_batch_stalls_answers_the_drones_it_has_signals_for(graph):
     config = small_config(drones=2)
     graph.host(config, [0, 1])
-    signal, answers = probe_drone(graph, 0)
-    signal.publish(encode_stencil(np.full((3, 3), 0.01), 0))  # drone 1 gets no signal, as if lost
+    signals, answers = probe_host(graph, [0, 1])
+    signals[0].publish(encode_stencil(np.full((3, 3), 0.01), 0))  # drone 1 gets no signal, as if lost
     graph.spin_until(lambda: answers, 10.0)
     alone = drone_group(config, [0])
     alone.step(np.full((1, 3, 3), 0.01))
-    _, x, y, _ = decode_pose(answers[0], 1e3)
-    assert (x, y) == tuple(alone.position[0])
+    _, ids, xyz = answers[0]
+    assert ids.tolist() == [0] and tuple(xyz[0, :2]) == tuple(alone.position[0])

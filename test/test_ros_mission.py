@@ -5,7 +5,6 @@ and reject bad reports and commands."""
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import PointStamped
 from ros_graph import graph  # noqa: F401 (a fixture)
 from sensor_msgs.msg import Image, PointCloud2
 from std_msgs.msg import Float64MultiArray
@@ -13,8 +12,8 @@ from test_mission import SMALL
 
 from stig_fire_sim.fire_node import FireNode
 from stig_interfaces_py import qos, topics
-from stig_interfaces_py.conversions import (COMMAND, COMMAND_FIELDS, REPORT, REPORT_FIELDS, ImageCodec, decode_pose,
-                                            encode_stencil, tick_nanoseconds)
+from stig_interfaces_py.conversions import (COMMAND, COMMAND_FIELDS, REPORT, REPORT_FIELDS, ImageCodec,
+                                            encode_stencil, read_poses, tick_nanoseconds)
 from stig_mission.factory import fire_model
 from stig_mission.inprocess import run_inprocess
 from stig_mission.scenario import load_config
@@ -131,12 +130,16 @@ class HostProbe:
         self.commands = [probe.create_publisher(Float64MultiArray, topics.drone_topic(i, topics.COMMAND),
                                                 qos.LOCKSTEP) for i in (0, 1)]
         self.field = probe.create_publisher(Image, topics.FIRE_TEMPERATURE, qos.FIELD)
-        self.poses = {0: [], 1: []}
-        for i in (0, 1):
-            probe.create_subscription(PointStamped, topics.drone_topic(i, topics.POSE), self.poses[i].append,
-                                      qos.LOCKSTEP, raw=True)
+        self.poses = {0: [], 1: []}  # each drone's answers: (stamp, x y z)
+        answers = probe.create_subscription(PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(2))
         endpoints = [*self.signals, *self.commands, self.field]
-        graph.spin_until(lambda: all(p.get_subscription_count() == 1 for p in endpoints), 10.0)
+        graph.spin_until(lambda: all(p.get_subscription_count() == 1 for p in endpoints)
+                         and answers.get_publisher_count() == 1, 10.0)
+
+    def _on_poses(self, msg):
+        stamp, ids, xyz = read_poses(msg, 2, 1e3)
+        for i, pose in zip(ids.tolist(), xyz):
+            self.poses[i].append((stamp, pose))
 
     def send_commands(self):
         for command in self.commands:
@@ -160,7 +163,7 @@ def test_a_host_drops_a_drone_whose_signals_stopped_and_serves_the_others(graph,
     probe.send_signal(0)  # drone 1 gets none, as if the world had lost it
     graph.spin_until(lambda: probe.poses[0], 10.0)
     assert host.dropped.tolist() == [False, True] and probe.poses[1] == []
-    assert decode_pose(probe.poses[0][0], 1e3)[0] == tick_nanoseconds(1, config["freq"])
+    assert probe.poses[0][0][0] == tick_nanoseconds(1, config["freq"])
 
 
 def test_a_host_whose_commands_came_long_before_the_signals_drops_no_drone(graph, small):

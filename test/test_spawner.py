@@ -15,6 +15,7 @@ from test_mission import SMALL
 
 from stig_mission.inprocess import run_inprocess
 from stig_mission.scenario import load_config
+from stig_mission.spawner import split_drones
 
 ROS_DOMAIN = 72
 SPAWN = Path(__file__).resolve().parents[1] / "scripts" / "spawn_swarm.py"
@@ -228,13 +229,13 @@ def test_the_graph_shows_plain_ros_topics_and_one_node_per_drone(spawn, tmp_path
         expected = {"/clock": "rosgraph_msgs/msg/Clock", "/world/metrics": "diagnostic_msgs/msg/DiagnosticStatus",
                     "/mission/phase": "diagnostic_msgs/msg/DiagnosticArray",
                     "/fire/temperature": "sensor_msgs/msg/Image", "/fire/status": "diagnostic_msgs/msg/DiagnosticStatus",
-                    "/fire/water_drops": "sensor_msgs/msg/PointCloud2"}
+                    "/fire/water_drops": "sensor_msgs/msg/PointCloud2", "/drone_poses": "sensor_msgs/msg/PointCloud2"}
         for i in range(5):
             expected[f"/drone_{i:03d}/signal"] = "sensor_msgs/msg/Image"
-            expected[f"/drone_{i:03d}/pose"] = "geometry_msgs/msg/PointStamped"
             expected[f"/drone_{i:03d}/report"] = "std_msgs/msg/Float64MultiArray"
             expected[f"/drone_{i:03d}/command"] = "std_msgs/msg/Float64MultiArray"
-        expected_nodes = {"/world", "/supervisor", "/fire"} | {f"/drone_{i:03d}/drone" for i in range(5)}
+        expected_nodes = ({"/world", "/supervisor", "/fire"} | {f"/drone_{i:03d}/drone" for i in range(5)}
+                          | {f"/drone_host_{ids[0]:03d}_{ids[-1]:03d}" for ids in split_drones(5, 2)})
         deadline = time.monotonic() + 30.0
         while True:
             topics = dict(probe.get_topic_names_and_types())

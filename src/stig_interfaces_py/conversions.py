@@ -3,17 +3,20 @@
 - A drone's sampled field is a sensor_msgs/Image, 3 x 3, encoding 64FC1:
   row 0 is north (+y), column 0 west (-x), spacing swarm.stencil_dx, the
   drone at the centre; header.frame_id "world", header.stamp the tick time.
-- A drone's pose is a geometry_msgs/PointStamped in frame "world" (metres),
-  z its altitude (0 once landed), stamped with the time it is valid at.
+- A drone host's answer is a sensor_msgs/PointCloud2 in frame "world", one
+  point per drone it steps (float64 x, y, z in metres, z the altitude, 0 once
+  landed; uint32 drone, the drone's id), stamped with the time the poses are
+  valid at.
 - Simulated time advances in ticks of 1/f; tick k is stamped k/f, rounded to
   the nanosecond, and a stamp maps back to its tick by rounding.
 
-The lockstep's hot path moves these two messages as serialized CDR bytes
-(rclpy's raw publish and subscribe), patched and read in place: building a
-Python message object costs more than the drone's whole control step. The
-layouts are those rclpy's own serializer produces (little-endian CDR, frame
-"world"); test_conversions checks both directions against it. Anything else
-arriving on these topics is rejected as malformed.
+The lockstep's busiest stream, one signal per drone and tick, moves as
+serialized CDR bytes (rclpy's raw publish and subscribe), patched and read in
+place: building a Python message object costs more than the drone's whole
+control step. The layout is the one rclpy's own serializer produces
+(little-endian CDR, frame "world"); test_conversions checks both directions
+against it. Anything else arriving on these topics is rejected as malformed.
+The answers, a few per tick (one per host), are message objects.
 
 The mission adds three per-tick streams, moved the same way:
 - the fire's temperature field, a sensor_msgs/Image ny x nx, 64FC1 (K), row 0
@@ -23,13 +26,13 @@ The mission adds three per-tick streams, moved the same way:
   (REPORT_FIELDS, COMMAND_FIELDS), so `ros2 topic echo` reads as a record.
 """
 
+import functools
 import math
 import struct
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PointStamped
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image, PointField, PointCloud2
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -40,7 +43,6 @@ NANOSECONDS = 1_000_000_000
 
 _STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte encapsulation
 _STAMP_AT = 4
-_POINT = struct.Struct("<3d")
 
 
 def tick_nanoseconds(tick: int, freq: float) -> int:
@@ -69,14 +71,6 @@ def image_message(values: np.ndarray, stamp: Time | None = None) -> Image:
 
 def stencil_message(samples: np.ndarray | None = None, stamp: Time | None = None) -> Image:
     return image_message(np.zeros((3, 3)) if samples is None else samples, stamp)
-
-
-def pose_message(x: float, y: float, altitude: float, stamp: Time) -> PointStamped:
-    msg = PointStamped()
-    msg.header.frame_id = FRAME
-    msg.header.stamp = stamp
-    msg.point.x, msg.point.y, msg.point.z = float(x), float(y), float(altitude)
-    return msg
 
 
 def _stamp_of(raw: bytes) -> int:
@@ -125,10 +119,6 @@ class ImageCodec:
 
 _STENCIL = ImageCodec(3, 3)
 _STENCIL_VALUES = struct.Struct("<9d")
-# PointStamped(frame "world"): stamp, frame, padding 22-27, then x, y, z.
-_POSE_TEMPLATE = serialize_message(pose_message(0.0, 0.0, 0.0, Time()))
-_POSE_POINT_AT = len(_POSE_TEMPLATE) - 24
-_POSE_FIXED = _fixed_spans(_POSE_TEMPLATE, [(4, 12), (22, _POSE_POINT_AT), (_POSE_POINT_AT, len(_POSE_TEMPLATE))])
 
 
 def _matches(raw: bytes, template: bytes, fixed) -> bool:
@@ -167,24 +157,6 @@ def decode_temperature(raw: bytes, codec: ImageCodec) -> tuple[int, np.ndarray] 
     if decoded is None or not (decoded[1].min() > 0.0 and math.isfinite(decoded[1].max())):
         return None
     return decoded
-
-
-def encode_pose(x: float, y: float, altitude: float, nanoseconds: int) -> bytes:
-    buf = bytearray(_POSE_TEMPLATE)
-    _STAMP.pack_into(buf, _STAMP_AT, *divmod(nanoseconds, NANOSECONDS))
-    _POINT.pack_into(buf, _POSE_POINT_AT, x, y, altitude)
-    return bytes(buf)
-
-
-def decode_pose(raw: bytes, bound: float) -> tuple[int, float, float, float] | None:
-    """(stamp in ns, x, y, altitude) of a serialized pose, or None unless it is
-    well formed, finite and within [-bound, bound] (the world's sanity box)."""
-    if not _matches(raw, _POSE_TEMPLATE, _POSE_FIXED):
-        return None
-    x, y, z = _POINT.unpack_from(raw, _POSE_POINT_AT)
-    if not (-bound <= x <= bound and -bound <= y <= bound and -bound <= z <= bound):  # False for NaN too
-        return None
-    return _stamp_of(raw), x, y, z
 
 
 # Reports and commands: the fields, in order, of the one labelled dimension.
@@ -242,34 +214,80 @@ def stamp_nanoseconds(stamp: Time) -> int:
 
 # ---- once-a-tick mission messages (built as message objects) ----------------
 
-# Water drops of one tick: a PointCloud2 of float64 x, y (m) and mass_kg.
-DROP_FIELDS = ("x", "y", "mass_kg")
-_DROP_POINT = np.dtype([(name, "<f8") for name in DROP_FIELDS])
+_CLOUD_DATATYPES = {np.dtype("<f8"): PointField.FLOAT64, np.dtype("<u4"): PointField.UINT32}
+
+
+def _cloud_fields(point: np.dtype) -> list[PointField]:
+    return [PointField(name=name, offset=offset, datatype=_CLOUD_DATATYPES[kind], count=1)
+            for name, (kind, offset) in point.fields.items()]
+
+
+@functools.cache
+def _cloud_layout(point: np.dtype) -> list[tuple]:
+    return [(f.name, f.offset, f.datatype, f.count) for f in _cloud_fields(point)]
+
+
+def cloud_message(points: np.ndarray, stamp: Time) -> PointCloud2:
+    """A PointCloud2 in frame "world", one point per row of the structured
+    array `points`, its fields and padding as `points.dtype` lays them out."""
+    point = points.dtype
+    msg = PointCloud2(height=1, width=len(points), is_bigendian=False, point_step=point.itemsize,
+                      row_step=point.itemsize * len(points), is_dense=True)
+    msg.header.stamp, msg.header.frame_id = stamp, FRAME
+    msg.fields = _cloud_fields(point)
+    msg.data = points.tobytes()
+    return msg
+
+
+def read_cloud(msg: PointCloud2, point: np.dtype) -> tuple[int, bytes] | None:
+    """(stamp in ns, the points' bytes) of a cloud laid out exactly as
+    cloud_message writes `point`, in frame "world"; else None."""
+    if (msg.header.frame_id != FRAME or msg.height != 1 or msg.is_bigendian or msg.point_step != point.itemsize
+            or len(msg.data) != msg.width * point.itemsize
+            or [(f.name, f.offset, f.datatype, f.count) for f in msg.fields] != _cloud_layout(point)):
+        return None
+    return stamp_nanoseconds(msg.header.stamp), bytes(msg.data)
+
+
+# Water drops of one tick: float64 x, y (m) and mass_kg.
+_DROP_POINT = np.dtype([("x", "<f8"), ("y", "<f8"), ("mass_kg", "<f8")])
 
 
 def drops_message(drops: np.ndarray, stamp: Time) -> PointCloud2:
     """The (k, 3) drops (x, y, kg) of a tick, k >= 0, stamped with its end."""
-    msg = PointCloud2(height=1, width=len(drops), is_bigendian=False, point_step=_DROP_POINT.itemsize,
-                      row_step=_DROP_POINT.itemsize * len(drops), is_dense=True)
-    msg.header.stamp, msg.header.frame_id = stamp, FRAME
-    msg.fields = [PointField(name=name, offset=8 * k, datatype=PointField.FLOAT64, count=1)
-                  for k, name in enumerate(DROP_FIELDS)]
-    msg.data = np.ascontiguousarray(drops, dtype="<f8").tobytes()
-    return msg
+    return cloud_message(np.ascontiguousarray(drops, dtype="<f8").reshape(-1, 3).view(_DROP_POINT).ravel(), stamp)
 
 
 def read_drops(msg: PointCloud2) -> tuple[int, np.ndarray] | None:
     """(stamp in ns, (k, 3) drops) of a drops message, or None unless it has
     exactly the layout drops_message writes and finite values."""
-    layout = [(f.name, f.offset, f.datatype, f.count) for f in msg.fields]
-    if (layout != [(name, 8 * k, PointField.FLOAT64, 1) for k, name in enumerate(DROP_FIELDS)]
-            or msg.height != 1 or msg.is_bigendian or msg.point_step != _DROP_POINT.itemsize
-            or len(msg.data) != msg.width * _DROP_POINT.itemsize):
+    cloud = read_cloud(msg, _DROP_POINT)
+    if cloud is None:
         return None
-    drops = np.frombuffer(bytes(msg.data), dtype="<f8").reshape(msg.width, 3)
-    if not np.all(np.isfinite(drops)):
+    drops = np.frombuffer(cloud[1], dtype="<f8").reshape(-1, 3)
+    return (cloud[0], drops) if np.isfinite(drops).all() else None
+
+
+# A host's answer: each drone's pose (float64 x, y, z) and its id (uint32),
+# padded to 32 bytes a point so that every float stays 8-byte aligned.
+POSE_POINT = np.dtype({"names": ["x", "y", "z", "drone"], "formats": ["<f8", "<f8", "<f8", "<u4"],
+                       "offsets": [0, 8, 16, 24], "itemsize": 32})
+
+
+def read_poses(msg: PointCloud2, drones: int, bound: float) -> tuple[int, np.ndarray, np.ndarray] | None:
+    """(stamp in ns, drone ids, (k, 3) x, y, z) of a host's answer, or None
+    unless it is well formed, names each drone below `drones` at most once,
+    and every coordinate is finite and within [-bound, bound] (the world's
+    sanity box)."""
+    cloud = read_cloud(msg, POSE_POINT)
+    if cloud is None:
         return None
-    return stamp_nanoseconds(msg.header.stamp), drops
+    stamp, data = cloud
+    xyz = np.frombuffer(data, dtype="<f8").reshape(-1, 4)[:, :3]  # each point's 4th float is drone and padding
+    ids = np.frombuffer(data, dtype=POSE_POINT)["drone"].astype(np.int64)
+    if not ((np.abs(xyz) <= bound).all() and (ids < drones).all() and len(np.unique(ids)) == len(ids)):
+        return None  # (a NaN fails the bound too)
+    return stamp, ids, xyz
 
 
 # The mission phase: a DiagnosticArray stamped with the end of the tick it

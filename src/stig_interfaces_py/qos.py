@@ -15,6 +15,13 @@ def _keep_last(depth: int, reliability=ReliabilityPolicy.RELIABLE,
 # profile) to hear these topics.
 LOCKSTEP = _keep_last(2, ReliabilityPolicy.BEST_EFFORT)
 
+
+def lockstep_gather(drones: int) -> QoSProfile:
+    """The world's reader of /drone_poses, which every host writes to: it
+    keeps as many messages as can be in flight in a round of the lockstep
+    (one per host, or, asked again, one per drone)."""
+    return _keep_last(max(2, drones), ReliabilityPolicy.BEST_EFFORT)
+
 # /clock: reliable so a best-effort or reliable subscriber both match.
 CLOCK = _keep_last(1)
 

@@ -10,10 +10,11 @@ FIRE_TEMPERATURE = "/fire/temperature"
 FIRE_STATUS = "/fire/status"
 FIRE_WATER_DROPS = "/fire/water_drops"
 MISSION_PHASE = "/mission/phase"
+# Every drone host's answers to the world, one message per host and tick.
+DRONE_POSES = "/drone_poses"
 
 # Relative to a drone's namespace.
 SIGNAL = "signal"
-POSE = "pose"
 REPORT = "report"  # a drone's mission status, to the supervisor
 COMMAND = "command"  # the supervisor's phase, landing command and swarm best, to one drone
 

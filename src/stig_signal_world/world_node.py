@@ -1,10 +1,11 @@
 """The world node: clock master, signal field, ground truth.
 
 Lockstep: for tick k the world publishes each flying drone's stencil samples
-on /drone_NNN/signal, stamped k/f, and waits until every one has answered on
-/drone_NNN/pose with its pose at (k+1)/f. Only then does it count collisions,
-publish /clock and move to tick k+1. The run is therefore a pure function of
-the scenario, however the drones are spread over processes. An answer that is
+on /drone_NNN/signal, stamped k/f, and waits until every one has answered
+with its pose at (k+1)/f (on /drone_poses, where each host answers for its
+drones together). Only then does it count collisions, publish /clock and
+move to tick k+1. The run is therefore a pure function of the scenario,
+however the drones are spread over processes. An answer that is
 late is asked for again; a drone silent for `drone_timeout` is declared lost
 and leaves the field.
 
@@ -19,14 +20,13 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PointStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import Image, PointCloud2
 
 from stig_interfaces_py import qos, topics
-from stig_interfaces_py.conversions import (decode_pose, encode_stencil, nanoseconds_tick, read_phase,
+from stig_interfaces_py.conversions import (encode_stencil, nanoseconds_tick, read_phase, read_poses,
                                             tick_nanoseconds, tick_stamp)
 from stig_mission.factory import max_ticks, signal_world
 
@@ -75,7 +75,8 @@ class WorldNode(Node):
         self._loop_started = None
         self._signals = [b""] * n  # the serialized signal of the current tick, kept for re-sends
         self._signal_pubs = topics.per_drone_publishers(self, Image, topics.SIGNAL, n, qos.LOCKSTEP)
-        self._pose_subs = topics.per_drone_subscriptions(self, PointStamped, topics.POSE, n, qos.LOCKSTEP, self._on_pose)
+        self._poses_sub = self.create_subscription(PointCloud2, topics.DRONE_POSES, self._on_poses,
+                                                   qos.lockstep_gather(n))
         self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, qos.CLOCK)
         self._metrics_pub = self.create_publisher(DiagnosticStatus, topics.WORLD_METRICS, qos.METRICS)
         if self.mission:
@@ -88,8 +89,10 @@ class WorldNode(Node):
 
     # -- start-up ---------------------------------------------------------
     def _discovered(self) -> np.ndarray:
-        return np.array([p.get_subscription_count() > 0 and s.get_publisher_count() > 0
-                         for p, s in zip(self._signal_pubs, self._pose_subs)])
+        """Each drone whose signal reader is matched, once some host's answers
+        are too (one not matched yet is asked again at the first tick)."""
+        answers_matched = self._poses_sub.get_publisher_count() > 0
+        return np.array([answers_matched and p.get_subscription_count() > 0 for p in self._signal_pubs])
 
     def _try_start(self) -> None:
         if self.mission and self._phase_tick < 0:
@@ -141,20 +144,21 @@ class WorldNode(Node):
         stride = -(-n // 8)
         return np.argsort(np.arange(n) % stride, kind="stable")
 
-    def _on_pose(self, i: int, raw: bytes) -> None:
-        if not self._pending[i]:
+    def _on_poses(self, msg: PointCloud2) -> None:
+        poses = read_poses(msg, len(self._pending), self._bound)
+        if poses is None:
+            self.get_logger().error("rejected /drone_poses message: malformed, non-finite, out of range, "
+                                    "or naming a drone twice or one that does not exist")
             return
-        pose = decode_pose(raw, self._bound)
-        if pose is None:
-            self.get_logger().error(f"rejected pose of drone {i}: malformed, non-finite or out of range")
-            return
-        stamp, x, y, altitude = pose
+        stamp, ids, xyz = poses
         if nanoseconds_tick(stamp, self.freq) != self.world.tick + 1:
             return  # an answer to an earlier tick, repeated
-        self._next_position[i] = x, y
-        self._next_airborne[i] = altitude > 0.0
-        self._pending[i] = False
-        self._pending_count -= 1
+        fresh = self._pending[ids]
+        ids, xyz = ids[fresh], xyz[fresh]
+        self._next_position[ids] = xyz[:, :2]
+        self._next_airborne[ids] = xyz[:, 2] > 0.0
+        self._pending[ids] = False
+        self._pending_count -= len(ids)
         self._complete_if_answered()
 
     def _on_phase(self, msg: DiagnosticArray) -> None:

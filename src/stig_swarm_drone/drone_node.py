@@ -1,28 +1,30 @@
-"""Drone nodes: each hears only its own sampled field and answers with its
-next pose.
+"""Drone nodes: each hears only its own sampled field; its host answers for
+it with its next pose.
 
 A drone node never receives another drone's position: its only input is
-/drone_NNN/signal. Each signal is one lockstep tick; the answer, on
-/drone_NNN/pose, is the drone's pose one control period later. A repeated
-signal (the world asks again when an answer is late) gets the same answer.
+/drone_NNN/signal. Each signal is one lockstep tick; the answer is the
+drone's pose one control period later. A repeated signal (the world asks
+again when an answer is late) gets the same answer.
 
 The drone nodes of one process belong to a DroneHost, which runs their
 control steps for a tick in one vectorised call of the same core the
 in-process engine uses (each drone's row computes to the same bits alone or
-in a batch). That takes a third off a host's CPU per drone; every drone is
-still its own node with its own topics.
+in a batch), and answers for all of them in one message on /drone_poses. Per
+message, rclpy and Fast DDS cost more CPU than a drone's whole control step,
+and the world, which receives every answer, is the lockstep's serial part:
+one answer per host instead of one per drone halves a tick's CPU. Every
+drone is still its own node with its own signal topic.
 """
 
 import time
 
 import numpy as np
-from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import Image, PointCloud2
 
 from stig_interfaces_py import qos, topics
-from stig_interfaces_py.conversions import decode_stencil, encode_pose, nanoseconds_tick, tick_nanoseconds
+from stig_interfaces_py.conversions import POSE_POINT, cloud_message, decode_stencil, nanoseconds_tick, tick_stamp
 from stig_mission.factory import drone_group
 
 # Per-drone nodes are lean: no rosout, parameter or type-description services
@@ -32,17 +34,13 @@ LEAN_NODE = dict(enable_rosout=False, start_parameter_services=False,
 
 
 class DroneNode(Node):
-    """One drone's messaging: its signal in, its pose out."""
+    """One drone's messaging: its signal in; its host answers."""
 
-    def __init__(self, host: "DroneHost", row: int, drone_id: int, freq: float, **node_kwargs):
+    def __init__(self, host, row: int, drone_id: int, freq: float, **node_kwargs):
         super().__init__("drone", namespace=topics.drone_namespace(drone_id), **LEAN_NODE, **node_kwargs)
-        self.drone_id = drone_id
         self._host = host
         self._row = row
         self._freq = freq
-        self.answered_tick = -1
-        self._answer = None
-        self._pose_pub = self.create_publisher(PointStamped, topics.POSE, qos.LOCKSTEP)
         self.create_subscription(Image, topics.SIGNAL, self._on_signal, qos.LOCKSTEP, raw=True)
 
     def _on_signal(self, raw: bytes) -> None:
@@ -52,16 +50,40 @@ class DroneNode(Node):
             return
         stamp, samples = decoded
         tick = nanoseconds_tick(stamp, self._freq)
-        if tick == self.answered_tick:
-            self._pose_pub.publish(self._answer)
-        elif tick == self.answered_tick + 1:
+        answered = self._host.answers.tick[self._row]
+        if tick == answered:
+            self._host.answers.repeat(self._row)
+        elif tick == answered + 1:
             self._host.submit(self._row, tick, samples)
         # else: a stale tick
 
-    def answer(self, tick: int, x: float, y: float, altitude: float) -> None:
-        self._answer = encode_pose(x, y, altitude, tick_nanoseconds(tick + 1, self._freq))
-        self.answered_tick = tick
-        self._pose_pub.publish(self._answer)
+
+def host_node(ids: np.ndarray, **node_kwargs) -> Node:
+    """The node of a drone host process itself, /drone_host_AAA_BBB."""
+    return Node(f"drone_host_{ids[0]:03d}_{ids[-1]:03d}", **LEAN_NODE, **node_kwargs)
+
+
+class PoseAnswers:
+    """A host's answers to the world on /drone_poses: a PointCloud2 per batch
+    of its drones stepped together, one point (x, y, z, drone) per drone, its
+    pose one period later. A drone asked again gets its answer again, alone."""
+
+    def __init__(self, node: Node, ids: np.ndarray, freq: float):
+        self._publisher = node.create_publisher(PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
+        self._freq = freq
+        self.tick = np.full(len(ids), -1)  # each drone's last answered tick
+        self._poses = np.zeros(len(ids), dtype=POSE_POINT)
+        self._poses["drone"] = ids
+
+    def publish(self, tick: int, rows: np.ndarray, position: np.ndarray, altitude: np.ndarray) -> None:
+        """Answers tick `tick` for the drones at `rows`: (k, 2) positions, (k,) altitudes."""
+        poses = self._poses
+        poses["x"][rows], poses["y"][rows], poses["z"][rows] = position[:, 0], position[:, 1], altitude
+        self.tick[rows] = tick
+        self._publisher.publish(cloud_message(poses[rows], tick_stamp(tick + 1, self._freq)))
+
+    def repeat(self, row: int) -> None:
+        self._publisher.publish(cloud_message(self._poses[row:row + 1], tick_stamp(self.tick[row] + 1, self._freq)))
 
 
 class DroneHost:
@@ -81,7 +103,8 @@ class DroneHost:
         self.drones = drone_group(config, ids)
         self._altitude = config["swarm"]["altitude"]
         self.nodes = [DroneNode(self, row, int(i), config["freq"], **node_kwargs) for row, i in enumerate(ids)]
-        self._answered = np.full(len(ids), -1)  # each drone's last answered tick
+        self.host_node = host_node(ids, **node_kwargs)
+        self.answers = PoseAnswers(self.host_node, ids, config["freq"])
         self._tick = None
         self._rows, self._samples = [], []
         self._expected = 0  # signals the current batch waits for
@@ -89,7 +112,7 @@ class DroneHost:
 
     @property
     def all_nodes(self) -> list[Node]:
-        return self.nodes
+        return [*self.nodes, self.host_node]
 
     def submit(self, row: int, tick: int, samples: np.ndarray) -> None:
         if not self.drones.airborne[row]:
@@ -97,7 +120,7 @@ class DroneHost:
         if tick != self._tick or not self._rows:
             self.flush()
             self._tick = tick
-            self._expected = int(np.count_nonzero(self.drones.airborne & (self._answered < tick)))
+            self._expected = int(np.count_nonzero(self.drones.airborne & (self.answers.tick < tick)))
         self._rows.append(row)
         self._samples.append(samples)
         self._last_arrival = time.monotonic()
@@ -109,10 +132,8 @@ class DroneHost:
             return
         rows = np.array(self._rows)
         self.drones.step(np.stack(self._samples), rows)
-        self._answered[rows] = self._tick
-        altitude = np.where(self.drones.airborne[rows], self._altitude, 0.0).tolist()
-        for row, (x, y), z in zip(self._rows, self.drones.position[rows].tolist(), altitude):
-            self.nodes[row].answer(self._tick, x, y, z)
+        self.answers.publish(self._tick, rows, self.drones.position[rows],
+                             np.where(self.drones.airborne[rows], self._altitude, 0.0))
         self._rows, self._samples = [], []
 
     def flush_if_stalled(self) -> None:

@@ -1,7 +1,7 @@
 """Drone nodes on the firefighting mission.
 
-Each drone is still its own node in /drone_NNN with the crossing's signal and
-pose, plus:
+Each drone is still its own node in /drone_NNN with the crossing's signal
+(and its pose in its host's /drone_poses), plus:
 - `command` in (std_msgs/Float64MultiArray, conversions.COMMAND_FIELDS): the
   supervisor's phase, this drone's landing command and the swarm best;
 - `report` out (std_msgs/Float64MultiArray, conversions.REPORT_FIELDS): its
@@ -31,7 +31,7 @@ from stig_interfaces_py import qos, topics
 from stig_interfaces_py.conversions import (COMMAND, COMMAND_FIELDS, REPORT, ImageCodec, decode_temperature,
                                             nanoseconds_tick)
 from stig_mission.factory import fire_model, mission_drones
-from stig_swarm_drone.drone_node import LEAN_NODE, DroneNode
+from stig_swarm_drone.drone_node import DroneNode, PoseAnswers, host_node
 from stig_swarm_drone.mission import Phase
 
 
@@ -39,7 +39,7 @@ _PHASES = frozenset(float(p) for p in Phase)
 
 
 class MissionDroneNode(DroneNode):
-    """One drone's messaging: signal and command in, pose and report out."""
+    """One drone's messaging: signal and command in, report out."""
 
     def __init__(self, host: "MissionHost", row: int, drone_id: int, freq: float, **node_kwargs):
         super().__init__(host, row, drone_id, freq, **node_kwargs)
@@ -54,9 +54,10 @@ class MissionDroneNode(DroneNode):
                                     throttle_duration_sec=1.0)
             return
         tick = int(values[0])
-        if tick == self.answered_tick and self._report is not None:
+        answered = self._host.answers.tick[self._row]
+        if tick == answered and self._report is not None:
             self._report_pub.publish(self._report)
-        elif tick == self.answered_tick + 1:
+        elif tick == answered + 1:
             self._host.command(self._row, tick, values)
 
     def report(self, report: bytes) -> None:
@@ -86,8 +87,9 @@ class MissionHost:
         self._fire_params = fire.params
         self._field_codec = ImageCodec(fire.ny, fire.nx)
         self.nodes = [MissionDroneNode(self, row, int(i), self.freq, **node_kwargs) for row, i in enumerate(ids)]
-        self.field_node = Node(f"drone_host_{ids[0]:03d}_{ids[-1]:03d}", **LEAN_NODE, **node_kwargs)
-        self.field_node.create_subscription(Image, topics.FIRE_TEMPERATURE, self._on_field, qos.FIELD, raw=True)
+        self.host_node = host_node(ids, **node_kwargs)
+        self.answers = PoseAnswers(self.host_node, ids, self.freq)
+        self.host_node.create_subscription(Image, topics.FIRE_TEMPERATURE, self._on_field, qos.FIELD, raw=True)
         n = len(ids)
         self.tick = 0  # the tick being worked on
         self.dropped = np.zeros(n, dtype=bool)
@@ -101,7 +103,7 @@ class MissionHost:
 
     @property
     def all_nodes(self) -> list[Node]:
-        return [*self.nodes, self.field_node]
+        return [*self.nodes, self.host_node]
 
     def submit(self, row: int, tick: int, samples: np.ndarray) -> None:
         if tick == self.tick and not self.dropped[row]:
@@ -120,7 +122,7 @@ class MissionHost:
     def _on_field(self, raw: bytes) -> None:
         decoded = decode_temperature(raw, self._field_codec)
         if decoded is None:
-            self.field_node.get_logger().error("rejected fire field: malformed or not positive finite kelvin")
+            self.host_node.get_logger().error("rejected fire field: malformed or not positive finite kelvin")
             return
         stamp, field = decoded
         if nanoseconds_tick(stamp, self.freq) == self.tick + 1:
@@ -148,11 +150,10 @@ class MissionHost:
                                 r.position, r.best_position, r.best_temperature, r.sees_fire, r.distance_m,
                                 r.water_drops, r.refills, r.recharges,
                                 (d.water_drops - poured_before) * self._pour_kg]).astype(np.float64)
-        for row in np.flatnonzero(~self.dropped).tolist():
-            node = self.nodes[row]
-            x, y = d.position[row]
-            node.answer(k, x, y, self._altitude if d.airborne[row] else 0.0)
-            node.report(REPORT.encode(rows[row]))
+        live = np.flatnonzero(~self.dropped)
+        self.answers.publish(k, live, d.position[live], np.where(d.airborne[live], self._altitude, 0.0))
+        for row in live.tolist():
+            self.nodes[row].report(REPORT.encode(rows[row]))
         self.tick = k + 1
         self._signalled[:] = self._commanded[:] = False
         self._stepped = False
