@@ -260,19 +260,25 @@ def test_the_world_gets_a_cpu_of_its_own_when_there_are_two(monkeypatch):
     assert cpu_split() is None
 
 
-def test_the_world_runs_on_its_own_cpu(tmp_path):
-    """In a real run the world's process is pinned apart from the drone hosts."""
+def test_the_world_and_the_supervisor_share_a_cpu_apart_from_the_drone_hosts(tmp_path, small_mission):
+    """In a real mission the world's and the supervisor's processes are
+    pinned to one CPU, and the drone hosts and the fire to the others."""
     if len(os.sched_getaffinity(0)) < 2:
         pytest.skip("needs two CPUs")
-    proc = subprocess.Popen([sys.executable, str(SPAWN), "-n", "4", "--scenario", "crossing", "--max-sim-time", "60",
-                             "--real-time", "--output", str(tmp_path / "run")], env=environment(),
+    proc = subprocess.Popen([sys.executable, str(SPAWN), "--scenario", str(small_mission), "--real-time",
+                             "--output", str(tmp_path / "run")], env=environment(),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        world = child_running(proc, "stig_signal_world")
-        host = child_running(proc, "stig_swarm_drone.host")
+        pids = {name: child_running(proc, module) for name, module in (
+            ("world", "stig_signal_world"), ("supervisor", "stig_mission.supervisor_node"),
+            ("fire", "stig_fire_sim"), ("host", "stig_swarm_drone.host"))}
         deadline = time.monotonic() + 30.0  # each pins itself once set up
-        while len(os.sched_getaffinity(world)) > 1 or os.sched_getaffinity(world) & os.sched_getaffinity(host):
-            assert time.monotonic() < deadline, "the world never got a CPU of its own"
+        while True:
+            cpus = {name: os.sched_getaffinity(pid) for name, pid in pids.items()}
+            if (len(cpus["world"]) == 1 and cpus["supervisor"] == cpus["world"]
+                    and not cpus["world"] & (cpus["host"] | cpus["fire"])):
+                break
+            assert time.monotonic() < deadline, f"not pinned apart: {cpus}"
             time.sleep(0.1)
     finally:
         proc.send_signal(signal.SIGINT)

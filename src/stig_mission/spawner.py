@@ -119,11 +119,15 @@ def _die_with_parent() -> None:
 
 
 def cpu_split() -> tuple[set[int], set[int]] | None:
-    """(the world's CPU, everyone else's) out of the CPUs this process may
-    use, or None with fewer than two. The world is the lockstep's one serial
-    step: every tick waits for its field and its hundreds of messages, so it
-    gets a CPU that no drone host preempts (on 2 cores, 10-20% more ticks
-    per second at N = 100)."""
+    """(the world's and the supervisor's CPU, everyone else's) out of the
+    CPUs this process may use, or None with fewer than two. The world is the
+    lockstep's one serial step: every tick waits for its field and its
+    hundreds of messages, so it gets a CPU that no drone host preempts (on 2
+    cores, 10-20% more ticks per second at N = 100). On the mission the
+    supervisor joins it: it takes the hosts' reports while they still
+    publish, and sends its commands while they receive them, so beside the
+    hosts it would only take turns with them (on 2 cores, 15-20% more
+    ticks per second at N = 100)."""
     cpus = sorted(os.sched_getaffinity(0))
     return ({cpus[-1]}, set(cpus[:-1])) if len(cpus) >= 2 else None
 
@@ -223,7 +227,7 @@ def run_ros(config: dict, args, output: Path, launch_time: float, received: list
     logs.mkdir(exist_ok=True)
     shm_before = shm_files()
     split = cpu_split()
-    world_cpus, other_cpus = split if split else (None, None)
+    lockstep_cpus, other_cpus = split if split else (None, None)
     popen = dict(env=child_environment(), start_new_session=True, preexec_fn=_die_with_parent)
     config_arg = ["--config", str(config_file)]
 
@@ -244,10 +248,10 @@ def run_ros(config: dict, args, output: Path, launch_time: float, received: list
         return proc
 
     reporting = {"world": start_reporting("world", "stig_signal_world", "--trajectory", str(output / TRAJECTORY),
-                                          *(["--real-time"] if args.real_time else []), cpus=world_cpus)}
+                                          *(["--real-time"] if args.real_time else []), cpus=lockstep_cpus)}
     if config["scenario"] == "firefighting":
         reporting["supervisor"] = start_reporting("supervisor", "stig_mission.supervisor_node",
-                                                  "--snapshots", str(output / SNAPSHOTS))
+                                                  "--snapshots", str(output / SNAPSHOTS), cpus=lockstep_cpus)
         reporting["fire"] = start_reporting("fire", "stig_fire_sim")
     hosts = []
     processes = args.processes or default_processes(config["drones"])
