@@ -16,6 +16,15 @@ def _keep_last(depth: int, reliability=ReliabilityPolicy.RELIABLE,
 LOCKSTEP = _keep_last(2, ReliabilityPolicy.BEST_EFFORT)
 
 
+def ask_again_after(first_tick: bool, tick_wall_s: float) -> float:
+    """Wall time (s) after which a lockstep answer still missing is asked for
+    again: 0.25 s, or four ticks' time for a swarm whose ticks take longer.
+    At the first tick 20 ms: a best-effort message that reaches a reader
+    before the reader has matched its writer is dropped, and that happens at
+    the first tick of most runs."""
+    return max(0.02 if first_tick else 0.25, 4.0 * tick_wall_s)
+
+
 def lockstep_gather(drones: int) -> QoSProfile:
     """The world's reader of /drone_poses, which every host writes to: it
     keeps as many messages as can be in flight in a round of the lockstep

@@ -44,7 +44,6 @@ from stig_mission.scenario import initial_layout, parse_child_args
 from stig_mission.supervisor import swarm_best_of
 from stig_swarm_drone.mission import NO_SWARM_BEST, DroneReports, Mode
 
-RESEND_AFTER_S = 0.25
 WATCHDOG_PERIOD_S = 0.05
 _COLUMN = {name: k for k, name in enumerate(REPORT_FIELDS)}
 
@@ -216,13 +215,14 @@ class SupervisorNode(Node):
         # command of a tick was lost, no drone can report at all.
         now = time.monotonic()
         pending = ~self._have & ~self.core.lost
+        first_tick = self.tick == 0 and self._first_report_at is not None  # a report: the world has started it
         if self._first_report_at is not None and now - self._first_report_at > self.drone_timeout_s:
             silent = np.flatnonzero(pending)
             self.get_logger().error(f"drones silent for {self.drone_timeout_s} s at tick {self.tick}, lost: "
                                     f"{silent.tolist()}")
             self.core.lose(silent)
             self._complete_tick()
-        elif now - self._resent_at > max(RESEND_AFTER_S, 4.0 * self._tick_wall_s):
+        elif now - self._resent_at > qos.ask_again_after(first_tick, self._tick_wall_s):
             # Ask again: the command, and the fire's field through its drops.
             self._resent_at = now
             self.resends += 1

@@ -31,10 +31,6 @@ from stig_interfaces_py.conversions import (encode_stencil, nanoseconds_tick, re
 from stig_mission.factory import max_ticks, signal_world
 
 PUBLISH_CHUNKS = 4
-RESEND_AFTER_S = 0.25  # least wall time before a missing answer is asked for again
-# At the first tick, sooner: best-effort signals that reach a drone before
-# its reader has matched the world's writer are dropped.
-FIRST_RESEND_AFTER_S = 0.02
 WATCHDOG_PERIOD_S = 0.05
 
 
@@ -216,10 +212,7 @@ class WorldNode(Node):
             self._pending[:] = False
             self._pending_count = 0
             self._complete_if_answered()
-        elif now - self._resent_at > max(FIRST_RESEND_AFTER_S if self.world.tick == 0 else RESEND_AFTER_S,
-                                         4.0 * self._tick_wall_s):
-            # Large swarms take longer per tick: ask again only when an
-            # answer is late by the tick's own measure.
+        elif now - self._resent_at > qos.ask_again_after(self.world.tick == 0, self._tick_wall_s):
             self._resent_at = now
             self.resends += 1
             for i in np.flatnonzero(self._pending):
