@@ -260,14 +260,12 @@ def test_the_world_gets_a_cpu_of_its_own_when_there_are_two(monkeypatch):
     assert cpu_split() is None
 
 
-def test_the_world_and_the_supervisor_share_a_cpu_apart_from_the_drone_hosts(tmp_path, small_mission):
+def test_the_world_and_the_supervisor_share_a_cpu_apart_from_the_drone_hosts(spawn, tmp_path, small_mission):
     """In a real mission the world's and the supervisor's processes are
     pinned to one CPU, and the drone hosts and the fire to the others."""
     if len(os.sched_getaffinity(0)) < 2:
         pytest.skip("needs two CPUs")
-    proc = subprocess.Popen([sys.executable, str(SPAWN), "--scenario", str(small_mission), "--real-time",
-                             "--output", str(tmp_path / "run")], env=environment(),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = spawn(tmp_path, "--scenario", str(small_mission), "--real-time")
     try:
         pids = {name: child_running(proc, module) for name, module in (
             ("world", "stig_signal_world"), ("supervisor", "stig_mission.supervisor_node"),
@@ -282,4 +280,4 @@ def test_the_world_and_the_supervisor_share_a_cpu_apart_from_the_drone_hosts(tmp
             time.sleep(0.1)
     finally:
         proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=60)
+        proc.communicate(timeout=60)  # past that, the spawn fixture kills it
