@@ -28,7 +28,9 @@ from stig_interfaces_py.conversions import (
     read_drops,
     read_phase,
     read_poses,
+    read_readings,
     read_reports,
+    readings_message,
     stencil_message,
     table_message,
     tick_nanoseconds,
@@ -419,6 +421,17 @@ def test_drops_round_trip_and_reject_other_layouts_and_non_finite_values():
     other = drops_message(drops, Time())
     other.fields[2].name = "z"
     assert read_drops(other) is None
+
+
+def test_readings_round_trip_through_rclpy_and_reject_what_is_not_kelvin():
+    ids, temperature = np.array([7, 2, 99]), np.array([300.0, 1234.5678, 293.15])
+    msg = through_rclpy(readings_message(ids, temperature, tick_stamp(9, 30.0)))
+    stamp, got_ids, got = read_readings(msg)
+    assert nanoseconds_tick(stamp, 30.0) == 9 and got_ids.tolist() == [7, 2, 99]
+    assert np.array_equal(got, temperature) and msg.point_step == 16
+    for bad in (0.0, -1.0, np.nan, np.inf):
+        assert read_readings(readings_message(ids[:1], np.array([bad]), Time())) is None
+    assert read_readings(cloud_message(poses([1], [(0.0, 0.0, 0.0)]), Time())) is None
 
 
 def test_phase_messages_round_trip_and_others_are_not_phases():

@@ -16,11 +16,14 @@ from stig_fire_sim.model import FireModel, FireParameters
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.config import load_config
 from stig_interfaces_py.conversions import (
+    POSE_POINT,
     ImageCodec,
+    cloud_message,
     decode_temperature,
     drops_message,
     nanoseconds_tick,
     phase_message,
+    read_readings,
     tick_stamp,
 )
 
@@ -155,11 +158,60 @@ def test_rejects_drops_that_are_not_finite_inside_and_positive(graph, bad):
     assert pour(graph, 1)[0] == 2  # the good message of that tick still steps it
 
 
-def test_a_repeated_drops_message_gets_the_newest_field_again(graph):
+def test_a_repeated_drops_message_is_not_poured_twice(graph, config):
     fire, executor, drops_pub, _, fields, _ = graph
-    pour(graph, 1)
-    again = pour(graph, 1)
-    assert again[0] == 2 and fire.tick == 2
+    water = [[IGNITION[0], IGNITION[1], 20.0]]
+    pour(graph, 1, water)
+    drops_pub.publish(drops_message(np.array(water), tick_stamp(1, 30.0)))  # asked again
+    tick, field = pour(graph, 2)
+    alone = FireModel(FireParameters.from_config(config))
+    alone.step(1 / 30)
+    alone.pour_water(
+        *water[0], config["mission"]["drop_radius_m"], config["mission"]["water_temperature_k"]
+    )
+    alone.step(1 / 30)
+    alone.step(1 / 30)
+    assert tick == 3 and np.array_equal(field, alone.temperature)
+
+
+def test_answers_each_probe_with_the_temperature_under_each_drone_at_its_time(
+    graph, ros_context, config
+):
+    fire, executor, *_ = graph
+    host = rclpy.create_node("host_probe", context=ros_context)
+    try:
+        executor.add_node(host)
+        readings = []
+        probes = host.create_publisher(PointCloud2, topics.FIRE_PROBES, qos.LOCKSTEP)
+        host.create_subscription(
+            PointCloud2,
+            topics.FIRE_READINGS,
+            lambda msg: readings.append(read_readings(msg)),
+            qos.lockstep_gather(4),
+        )
+        assert spin_until(
+            executor,
+            lambda: (
+                probes.get_subscription_count() == 1
+                and host.count_publishers(topics.FIRE_READINGS) == 1
+            ),
+        )
+        where = np.zeros(3, dtype=POSE_POINT)
+        where["drone"], where["x"], where["y"] = [4, 0, 2], [70.0, 10.0, 69.0], [70.0, 10.0, 71.3]
+        alone = FireModel(FireParameters.from_config(config))
+        for tick in (1, 2):  # the fire is at tick 1: the probe of tick 2 waits for its step
+            probes.publish(cloud_message(where, tick_stamp(tick, 30.0)))
+        spin_until(executor, lambda: readings)
+        pour(graph, 1)
+        assert spin_until(executor, lambda: len(readings) == 2)
+        for tick, (stamp, ids, temperature) in zip((1, 2), readings):
+            alone.step(1 / 30)
+            assert nanoseconds_tick(stamp, 30.0) == tick and ids.tolist() == [4, 0, 2]
+            assert np.array_equal(temperature, alone.temperature_at(where["x"], where["y"]))
+        assert readings[0][2][0] > 900.0 and readings[0][2][1] == pytest.approx(300.0)
+    finally:
+        executor.remove_node(host)
+        host.destroy_node()
 
 
 def test_stops_after_the_drops_of_the_tick_the_mission_finished(graph):

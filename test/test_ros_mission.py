@@ -15,13 +15,15 @@ from stig_fire_sim.model import FireModel, FireParameters
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.config import load_config
 from stig_interfaces_py.conversions import (
-    ImageCodec,
     command_message,
     encode_stencil,
+    nanoseconds_tick,
     read_command,
     read_poses,
+    readings_message,
     table_message,
     tick_nanoseconds,
+    tick_stamp,
 )
 from stig_interfaces_py.readiness import FIRE, HOST, Announcement
 from stig_interfaces_py.records import COMMAND, REPORT, Mode, Phase
@@ -209,11 +211,14 @@ def test_the_supervisor_loses_no_drone_before_the_world_starts_the_tick(graph, s
 
 class SupervisorProbe:
     """A probe in the world's, the supervisor's and the fire's place for a
-    two-drone host, after discovery; it keeps the poses the drones answer."""
+    two-drone host, after discovery; it keeps the poses the drones answer and
+    answers every probe of the fire with the unburnt field's temperature."""
 
     def __init__(self, graph, config):
         probe = graph.node("probe")
         self.config = config
+        self.fire = FireModel(FireParameters.from_config(config))
+        self.answering = True
         self.signals = [
             probe.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
             for i in (0, 1)
@@ -221,7 +226,11 @@ class SupervisorProbe:
         self.command = probe.create_publisher(
             Float64MultiArray, topics.MISSION_COMMAND, qos.LOCKSTEP
         )
-        self.field = probe.create_publisher(Image, topics.FIRE_TEMPERATURE, qos.FIELD)
+        self.readings = probe.create_publisher(PointCloud2, topics.FIRE_READINGS, qos.LOCKSTEP)
+        self.probes = []
+        probes = probe.create_subscription(
+            PointCloud2, topics.FIRE_PROBES, self._on_probe, qos.lockstep_gather(2)
+        )
         self.reports = []
         reports = probe.create_subscription(
             Float64MultiArray, topics.DRONE_REPORTS, self.reports.append, qos.LOCKSTEP
@@ -230,12 +239,13 @@ class SupervisorProbe:
         answers = probe.create_subscription(
             PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(2)
         )
-        endpoints = [*self.signals, self.command, self.field]
+        endpoints = [*self.signals, self.command, self.readings]
         graph.spin_until(
             lambda: (
                 all(p.get_subscription_count() == 1 for p in endpoints)
                 and answers.get_publisher_count() == 1
                 and reports.get_publisher_count() == 1
+                and probes.get_publisher_count() == 1
             ),
             10.0,
         )
@@ -252,13 +262,17 @@ class SupervisorProbe:
             command[name] = value
         self.command.publish(command_message(command, np.array(land)))
 
-    def send_field(self):
-        fire = FireModel(FireParameters.from_config(self.config))
-        self.field.publish(
-            ImageCodec(fire.ny, fire.nx).encode(
-                fire.temperature, tick_nanoseconds(1, self.config["freq"])
+    def _on_probe(self, msg):
+        stamp, ids, xyz = read_poses(msg, 2, 1e3)
+        self.probes.append(stamp)
+        if self.answering:
+            self.readings.publish(
+                readings_message(
+                    ids,
+                    self.fire.temperature_at(xyz[:, 0], xyz[:, 1]),
+                    tick_stamp(nanoseconds_tick(stamp, self.config["freq"]), self.config["freq"]),
+                )
             )
-        )
 
     def send_signal(self, drone):
         self.signals[drone].publish(encode_stencil(np.zeros((3, 3)), 0))
@@ -268,7 +282,6 @@ def test_a_host_drops_a_drone_whose_signals_stopped_and_serves_the_others(graph,
     config = with_lockstep({**small, "drones": 2}, hold_up_s=0.5)
     host = graph.host(config, [0, 1])
     probe = SupervisorProbe(graph, config)
-    probe.send_field()
     probe.send_command()
     probe.send_signal(0)  # drone 1 gets none, as if the world had lost it
     graph.spin_until(lambda: probe.poses[0], 10.0)
@@ -283,7 +296,6 @@ def test_a_host_whose_command_came_long_before_the_signals_drops_no_drone(graph,
     probe = SupervisorProbe(graph, config)
     probe.send_command()
     graph.spin_for(1.0)  # longer than the hold-up
-    probe.send_field()
     probe.send_signal(0)
     probe.send_signal(1)
     graph.spin_until(lambda: probe.poses[0] and probe.poses[1] and probe.reports, 10.0)
@@ -296,7 +308,6 @@ def test_a_host_rejects_and_logs_bad_commands_and_repeats_its_reports_when_asked
     config = {**small, "drones": 2}
     host = graph.host(config, [0, 1])
     probe = SupervisorProbe(graph, config)
-    probe.send_field()
     for spoilt in ({"phase": 7.0}, {"land": (0.5, 0.0)}, {"swarm_best_k": np.inf}, {"tick": 0.25}):
         probe.send_command(**spoilt)
         graph.spin_for(0.1)
@@ -310,3 +321,19 @@ def test_a_host_rejects_and_logs_bad_commands_and_repeats_its_reports_when_asked
     graph.spin_until(lambda: len(probe.reports) == 2, 10.0)
     first, again = probe.reports
     assert list(first.data) == list(again.data) and host.tick == 1
+
+
+def test_a_host_asked_again_before_the_fire_answered_asks_the_fire_again(graph, small):
+    config = {**small, "drones": 2}
+    host = graph.host(config, [0, 1])
+    probe = SupervisorProbe(graph, config)
+    probe.answering = False  # the fire's answer to the first probe is lost
+    probe.send_command()
+    probe.send_signal(0)
+    probe.send_signal(1)
+    graph.spin_until(lambda: probe.probes, 10.0)
+    probe.answering = True
+    probe.send_command()  # the supervisor asking again
+    graph.spin_until(lambda: probe.reports, 10.0)
+    assert probe.probes[1:] == probe.probes[:1]  # the same probe, once more
+    assert probe.probes[0] == tick_nanoseconds(1, config["freq"]) and host.tick == 1

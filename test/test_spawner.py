@@ -272,6 +272,8 @@ def test_the_graph_shows_plain_ros_topics_and_one_node_per_drone(spawn, tmp_path
             "/fire/temperature": "sensor_msgs/msg/Image",
             "/fire/status": "diagnostic_msgs/msg/DiagnosticStatus",
             "/fire/water_drops": "sensor_msgs/msg/PointCloud2",
+            "/fire/probes": "sensor_msgs/msg/PointCloud2",
+            "/fire/readings": "sensor_msgs/msg/PointCloud2",
             "/drone_poses": "sensor_msgs/msg/PointCloud2",
         }
         for i in range(5):

@@ -7,7 +7,8 @@ Runs the crossing scenario at f = 30 Hz for a fixed simulated time with each
 engine (each run a fresh spawn_swarm.py process) and prints ticks per second,
 real-time factor and peak memory, and the in-process / distributed ratio;
 then the same for the first seconds of the 100-drone firefighting mission
-(take-off, water, the fight: every tick has four messages per drone).
+(take-off, water, the fight), and that mission through the graph on a 200 m
+domain, whose fire field is four times the size, against the 100 m one.
 It also measures the transport's own ceiling: the same lockstep of a signal
 per drone and an answer per host, on the same topics and QoS, with no
 computation at all (hosts echo fixed poses), and the CPU time that costs a
@@ -45,9 +46,19 @@ from stig_signal_world.field import sample_stencil
 
 
 def run(
-    scenario: str, engine: str, drones: int, sim_time: float, processes: int | None, folder: Path
+    scenario: str,
+    engine: str,
+    drones: int,
+    sim_time: float,
+    processes: int | None,
+    folder: Path,
+    domain_m: float = 100.0,
 ) -> dict:
-    output = folder / f"{scenario}-{engine}-{drones}"
+    output = folder / f"{scenario}-{engine}-{drones}-{domain_m:g}m"
+    if domain_m != 100.0:
+        scenario_file = folder / f"{scenario}-{domain_m:g}m.yaml"
+        scenario_file.write_text(f"scenario: {scenario}\ndomain_size: {domain_m}\n")
+        scenario = str(scenario_file)
     cmd = [
         sys.executable,
         "-m",
@@ -270,14 +281,14 @@ def total_memory(result: dict) -> float:
 def print_rows(rows) -> dict:
     """Prints one line per run; returns ticks per second by (N, engine)."""
     print(
-        f"{'N':>5} {'engine':<10} {'procs':>5} {'ticks/s':>9} {'x real time':>11} "
+        f"{'N':>5} {'engine':<11} {'procs':>5} {'ticks/s':>9} {'x real time':>11} "
         f"{'peak MiB':>9} {'startup s':>9}"
     )
     rate = {}
     for n, engine, r in rows:
         rate[n, engine] = r["ticks"] / r["wall_time_s"]
         print(
-            f"{n:>5} {engine:<10} {r['processes']:>5} {rate[n, engine]:>9.1f} "
+            f"{n:>5} {engine:<11} {r['processes']:>5} {rate[n, engine]:>9.1f} "
             f"{r['real_time_factor']:>11.2f} "
             f"{total_memory(r):>9.0f} {r['startup_s']:>9.2f}"
         )
@@ -311,7 +322,7 @@ def main() -> int:
         return 2
 
     rows, mission, ceiling = [], [], {}
-    runs = 3 * len(args.drones) + (2 if args.mission_sim_time else 0)
+    runs = 3 * len(args.drones) + (3 if args.mission_sim_time else 0)
     with (
         tempfile.TemporaryDirectory() as tmp,
         tqdm(total=runs, unit="run", file=sys.stderr) as bar,
@@ -332,22 +343,24 @@ def main() -> int:
                 processes = next(r["processes"] for m, e, r in rows if m == n and e == "ros")
                 ceiling[n] = transport_ceiling(n, processes)
                 bar.update()
-            for engine in ("inprocess", "ros") if args.mission_sim_time else ():
-                bar.set_description(f"mission {engine} N=100")
-                mission.append(
-                    (
-                        100,
-                        engine,
-                        run(
-                            "firefighting",
-                            engine,
-                            100,
-                            args.mission_sim_time,
-                            args.processes,
-                            Path(tmp),
-                        ),
-                    )
+            # the mission on the 100 m domain in both engines, then through the graph on a
+            # 200 m one (a field four times the size)
+            for engine, domain_m in (
+                (("inprocess", 100.0), ("ros", 100.0), ("ros", 200.0))
+                if args.mission_sim_time
+                else ()
+            ):
+                bar.set_description(f"mission {engine} N=100 {domain_m:g} m")
+                result = run(
+                    "firefighting",
+                    engine,
+                    100,
+                    args.mission_sim_time,
+                    args.processes,
+                    Path(tmp),
+                    domain_m,
                 )
+                mission.append((100, engine if domain_m == 100.0 else "ros 200 m", result))
                 bar.update()
         except RuntimeError as err:
             print(f"benchmark.py: error: {err}", file=sys.stderr)
@@ -370,7 +383,9 @@ def main() -> int:
         print(
             "N = 100: in-process is "
             f"{mission_rate[100, 'inprocess'] / mission_rate[100, 'ros']:.1f}x the "
-            "distributed engine"
+            "distributed engine; through the graph on a 200 m domain it runs at "
+            f"{mission_rate[100, 'ros 200 m'] / mission_rate[100, 'ros']:.0%} of its speed "
+            "on the 100 m one"
         )
     for line in core_timings():
         print(line)

@@ -16,16 +16,28 @@ Subscribed
     domain is logged and dropped whole.
     ``/mission/phase`` (diagnostic_msgs/DiagnosticArray): the fire stops
     after the tick at which the mission finished.
+    ``/fire/probes`` (sensor_msgs/PointCloud2, from each drone host, each
+    tick): where the host's drones are after their move, stamped with the
+    sim time they are there (conversions.POSE_POINT: x, y, z, drone).
 Published
+    ``/fire/readings`` (sensor_msgs/PointCloud2), one per probe, stamped as
+    the probe: the temperature under each of its drones (float64
+    temperature_k, uint32 drone; conversions.READING_POINT), sampled from the
+    field at that time (FireModel.temperature_at): what each drone's sensor
+    reads. A probe ahead of the fire's field is answered after its next step;
+    a probe asked again is answered again.
     ``/fire/temperature`` (sensor_msgs/Image), every tick: the field in K,
     encoding ``64FC1`` (the float64 values drones read, bit for bit), height =
     ny rows, width = nx columns, step = 8 nx, little endian, frame "world",
     stamped with the sim time it is valid at. Row 0 is the southern edge
     (y = 0): pixel (row i, column j) is the cell centred at x = (j + 0.5) cell,
-    y = (i + 0.5) cell. Reliable and transient local, so a drone host that
-    joins late gets the newest field.
-    ``/lockstep/ready`` (readiness): once its reader of the drops has
-    matched the supervisor's writer.
+    y = (i + 0.5) cell. Reliable and transient local, so a viewer that
+    joins late gets the newest field. It is for viewers and the supervisor's
+    pictures, outside the lockstep: no tick waits for it, so its size (1.3 MB
+    on a 200 m domain) never slows the mission.
+    ``/lockstep/ready`` (readiness): once every drone's host has announced
+    itself, and its readers of the drops and probes and its writer of the
+    readings have matched the supervisor's and every host's ends.
     ``/fire/status`` (diagnostic_msgs/DiagnosticStatus), 2 Hz of sim time:
     name "fire", message "burning" or "extinguished", values
     burning_area_m2, fuel_left (fraction of the full fuel load), hottest_x,
@@ -35,9 +47,9 @@ Lockstep
 --------
 The fire holds the field at t_k = k/f. The drops of tick k - 1 (stamped
 t_k) are poured on it, then one model step of 1/f gives t_{k+1}, which the
-drones read at tick k. The fire publishes t_1 at start. A repeated drops
-message (the supervisor asking again) gets the newest field again. This is the
-in-process engine's order exactly, so both give the same fields.
+drones read at tick k (their probes stamped t_{k+1}). The fire is at t_1 at
+start. This is the in-process engine's order exactly, so both give the same
+fields and the same readings.
 """
 
 import numpy as np
@@ -53,9 +65,12 @@ from stig_interfaces_py.conversions import (
     nanoseconds_tick,
     read_drops,
     read_phase,
+    read_poses,
+    readings_message,
     tick_nanoseconds,
+    tick_stamp,
 )
-from stig_interfaces_py.readiness import FIRE, Announcement
+from stig_interfaces_py.readiness import FIRE, Announcement, Roster
 
 STATUS_RATE_HZ = 2.0
 
@@ -82,22 +97,61 @@ class FireNode(Node):
         self._field = b""
         self._temperature_pub = self.create_publisher(Image, topics.FIRE_TEMPERATURE, qos.FIELD)
         self._status_pub = self.create_publisher(DiagnosticStatus, topics.FIRE_STATUS, qos.METRICS)
-        drops = self.create_subscription(
+        self._drones, self._bound = config["drones"], 3.0 * config["domain_size"]
+        self._held = []  # probes of the tick after the fire's: answered after its next step
+        self._drops_sub = self.create_subscription(
             PointCloud2, topics.FIRE_WATER_DROPS, self._on_drops, qos.LOCKSTEP
         )
+        self._probes_sub = self.create_subscription(
+            PointCloud2, topics.FIRE_PROBES, self._on_probe, qos.lockstep_gather(self._drones)
+        )
+        self._readings_pub = self.create_publisher(PointCloud2, topics.FIRE_READINGS, qos.LOCKSTEP)
         self.create_subscription(DiagnosticArray, topics.MISSION_PHASE, self._on_phase, qos.PHASE)
-        self.ready = Announcement(self, FIRE, lambda: drops.get_publisher_count() > 0)
+        self.roster = Roster(self, self._drones)
+        self.ready = Announcement(self, FIRE, self._matched)
         self._step_and_publish()
+
+    def _matched(self) -> bool:
+        hosts = len(self.roster.hosts)
+        return (
+            self.roster.drones.all()
+            and self._drops_sub.get_publisher_count() > 0
+            and self._probes_sub.get_publisher_count() >= hosts
+            and self._readings_pub.get_subscription_count() >= hosts
+        )
 
     def _step_and_publish(self) -> None:
         self.model.step(self.period_s)
         self.tick += 1
+        held, self._held = self._held, []
+        for probe in held:  # first: the hosts wait for these, no one for the field
+            self._answer(*probe)
         self._field = self._codec.encode(
             self.model.temperature, tick_nanoseconds(self.tick, self.freq)
         )
         self._temperature_pub.publish(self._field)
         if self.tick % self._status_every == 0:
             self.publish_status()
+
+    def _on_probe(self, msg: PointCloud2) -> None:
+        decoded = read_poses(msg, self._drones, self._bound)
+        if decoded is None:
+            self.get_logger().error(
+                f"rejected a {topics.FIRE_PROBES} message: not the x, y, z, drone layout, a "
+                "drone not in the graph, or out of the domain's reach",
+                throttle_duration_sec=1.0,
+            )
+            return
+        tick, ids, xyz = nanoseconds_tick(decoded[0], self.freq), decoded[1], decoded[2]
+        if tick == self.tick:
+            self._answer(tick, ids, xyz)
+        elif tick == self.tick + 1:
+            self._held.append((tick, ids, xyz))  # the host moved before the fire stepped
+        # an older probe: its host has its readings (a repeat), or it was dropped
+
+    def _answer(self, tick: int, ids: np.ndarray, xyz: np.ndarray) -> None:
+        temperature = self.model.temperature_at(xyz[:, 0], xyz[:, 1])
+        self._readings_pub.publish(readings_message(ids, temperature, tick_stamp(tick, self.freq)))
 
     def _on_drops(self, msg: PointCloud2) -> None:
         decoded = read_drops(msg)
@@ -110,8 +164,7 @@ class FireNode(Node):
         stamp, drops = decoded
         tick = nanoseconds_tick(stamp, self.freq)
         if tick < self.tick:
-            self._temperature_pub.publish(self._field)  # asked again
-            return
+            return  # asked again: poured already
         if tick > self.tick or self.done:
             self.get_logger().error(
                 f"ignored water drops stamped for tick {tick}: the fire is at tick {self.tick}"

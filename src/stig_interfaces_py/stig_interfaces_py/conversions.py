@@ -399,6 +399,39 @@ def read_poses(
     return stamp, ids, xyz
 
 
+# The fire's answer to a host's probe (its drones' poses, POSE_POINT): the
+# temperature under each drone (float64 K) and the drone's id (uint32),
+# padded to 16 bytes a point, in the probe's order.
+READING_POINT = np.dtype(
+    {
+        "names": ["temperature_k", "drone"],
+        "formats": ["<f8", "<u4"],
+        "offsets": [0, 8],
+        "itemsize": 16,
+    }
+)
+
+
+def readings_message(ids: np.ndarray, temperature_k: np.ndarray, stamp: Time) -> PointCloud2:
+    readings = np.zeros(len(ids), dtype=READING_POINT)
+    readings["drone"], readings["temperature_k"] = ids, temperature_k
+    return cloud_message(readings, stamp)
+
+
+def read_readings(msg: PointCloud2) -> tuple[int, np.ndarray, np.ndarray] | None:
+    """(stamp in ns, drone ids, temperatures in K) of the fire's readings, or
+    None unless laid out as readings_message writes them, with positive
+    finite temperatures."""
+    cloud = read_cloud(msg, READING_POINT)
+    if cloud is None:
+        return None
+    readings = np.frombuffer(cloud[1], dtype=READING_POINT)
+    temperature = readings["temperature_k"]
+    if not (np.isfinite(temperature).all() and (temperature > 0.0).all()):
+        return None
+    return cloud[0], readings["drone"].astype(np.int64), temperature
+
+
 # ---- status messages ---------------------------------------------------------
 
 

@@ -9,6 +9,9 @@ WORLD_METRICS = "/world/metrics"
 FIRE_TEMPERATURE = "/fire/temperature"
 FIRE_STATUS = "/fire/status"
 FIRE_WATER_DROPS = "/fire/water_drops"
+# What the fire measures for drones: each host asks where its drones are, the fire answers.
+FIRE_PROBES = "/fire/probes"
+FIRE_READINGS = "/fire/readings"
 MISSION_PHASE = "/mission/phase"
 MISSION_COMMAND = "/mission/command"  # the supervisor's decision for a tick, to every drone host
 # Every drone host's answers, one message per host and tick: poses to the world, reports to the

@@ -128,7 +128,8 @@ class SupervisorNode(Node):
                 return
             if not self.roster.fire:
                 self.get_logger().error(
-                    "the fire node never became ready: the mission runs without water landing"
+                    "the fire node never said it was ready (it waits for every drone's host): "
+                    "its first answers may have to be asked for again"
                 )
             missing = np.flatnonzero(~self.roster.drones)
             if len(missing):

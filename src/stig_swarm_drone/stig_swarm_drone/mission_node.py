@@ -6,34 +6,38 @@ also hears, once for all its drones:
 - /mission/command (std_msgs/Float64MultiArray, conversions.command_message):
   the supervisor's phase and swarm best for the tick, and each drone's
   landing flag;
-- /fire/temperature (sensor_msgs/Image, 320 kB: one copy per process, not
-  per drone); each drone reads the temperature under itself from it;
+- /fire/readings (sensor_msgs/PointCloud2): the temperature under each of
+  its drones, the fire's answer to the host's /fire/probes (where its
+  drones are after their move): the fire measures for each drone, as the
+  world does the signal, and no field crosses the lockstep;
 and answers the supervisor for all its drones in one /drone_reports table
 (records.REPORT_FIELDS): mode, battery, water, position, own best, the
 temperature alarm, running totals and the water just poured.
 
 Tick k of a host, as in the in-process engine (stig_bringup.inprocess):
-move on signal k (the airborne drones), read the field at (k+1)/f, decide
-with the command of tick k (the supervisor's decision on the reports of
-tick k-1), then answer the world with the poses and the supervisor with the
-reports. Every drone gets a signal each tick, docked or landed, so every
-drone decides. A repeated signal or command (asked again) gets the same
-pose or reports.
+move on signal k (the airborne drones), probe the fire and read the
+temperature at (k+1)/f, decide with the command of tick k (the supervisor's
+decision on the reports of tick k-1), then answer the world with the poses
+and the supervisor with the reports. Every drone gets a signal each tick,
+docked or landed, so every drone decides. A repeated signal or command
+(asked again) gets the same pose or reports; a repeated command while the
+readings have not come sends the probe again.
 """
 
 import numpy as np
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64MultiArray
 
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.conversions import (
-    ImageCodec,
-    decode_temperature,
+    POSE_POINT,
+    cloud_message,
     nanoseconds_tick,
     read_command,
+    read_readings,
     table_message,
+    tick_stamp,
 )
-from stig_interfaces_py.layout import FieldGrid
 from stig_interfaces_py.records import Phase, command_problem
 from stig_swarm_drone.drone_node import Host
 from stig_swarm_drone.firefighting import MissionDrones
@@ -42,14 +46,13 @@ from stig_swarm_drone.firefighting import MissionDrones
 class MissionHost(Host):
     """The mission drone nodes of one process and their control state. All
     of them decide together, so a tick waits for every live drone's signal,
-    the tick's command and the fire field."""
+    the tick's command and the fire's readings."""
 
     def __init__(self, config: dict, ids, **node_kwargs):
         super().__init__(config, ids, MissionDrones.from_config(config, list(ids)), **node_kwargs)
         self._swarm = config["drones"]
-        self._grid = FieldGrid.from_config(config)
-        self._field_codec = ImageCodec(*self._grid.shape)
-        self._field = None  # the field at (tick + 1) / f, once it came
+        self._temperature = None  # under each drone at (tick + 1) / f, once the fire answered
+        self._probe = None  # where the drones are after the tick's move, asked of the fire
         self._command = (
             None  # (COMMAND record, this host's landing flags) of the tick, once it came
         )
@@ -61,8 +64,11 @@ class MissionHost(Host):
         self._command_sub = self.host_node.create_subscription(
             Float64MultiArray, topics.MISSION_COMMAND, self._on_command, qos.LOCKSTEP
         )
-        self._field_sub = self.host_node.create_subscription(
-            Image, topics.FIRE_TEMPERATURE, self._on_field, qos.FIELD, raw=True
+        self._probes_pub = self.host_node.create_publisher(
+            PointCloud2, topics.FIRE_PROBES, qos.LOCKSTEP
+        )
+        self._readings_sub = self.host_node.create_subscription(
+            PointCloud2, topics.FIRE_READINGS, self._on_readings, qos.lockstep_gather(self._swarm)
         )
 
     def matched(self) -> bool:
@@ -70,7 +76,8 @@ class MissionHost(Host):
             super().matched()
             and self._reports_pub.get_subscription_count() > 0
             and self._command_sub.get_publisher_count() > 0
-            and self._field_sub.get_publisher_count() > 0
+            and self._probes_pub.get_subscription_count() > 0
+            and self._readings_sub.get_publisher_count() > 0
         )
 
     def expected(self) -> np.ndarray:
@@ -90,20 +97,28 @@ class MissionHost(Host):
         if tick == self.tick and self._command is None:
             self._command = (command.copy(), land[self.drones.ids] > 0.5)
             self.advance()
+        elif tick == self.tick and self._probe is not None and self._temperature is None:
+            self._probes_pub.publish(self._probe)  # asked again, still waiting for the fire
         elif tick == self.tick - 1 and self._reports is not None:
             self._reports_pub.publish(self._reports)  # asked again
 
-    def _on_field(self, raw: bytes) -> None:
-        decoded = decode_temperature(raw, self._field_codec)
+    def _on_readings(self, msg: PointCloud2) -> None:
+        decoded = read_readings(msg)
         if decoded is None:
             self.host_node.get_logger().error(
-                "rejected fire field: malformed or not positive finite kelvin",
+                f"rejected a {topics.FIRE_READINGS} message: malformed or not positive finite "
+                "kelvin",
                 throttle_duration_sec=1.0,
             )
             return
-        stamp, field = decoded
-        if nanoseconds_tick(stamp, self.freq) == self.tick + 1:
-            self._field = field
+        stamp, ids, temperature = decoded
+        if (
+            self._probe is not None
+            and self._temperature is None
+            and nanoseconds_tick(stamp, self.freq) == self.tick + 1
+            and np.array_equal(ids, self.drones.ids)  # the answer to this host's probe
+        ):
+            self._temperature = temperature.copy()
             self.advance()
 
     def advance(self) -> None:
@@ -115,13 +130,24 @@ class MissionHost(Host):
             if len(rows):
                 self.drones.step(self._samples[rows], rows)
             self._stepped = True
-        if self._stepped and self._field is not None and self._command is not None:
+            self._ask_the_fire()
+        if self._stepped and self._temperature is not None and self._command is not None:
             self._decide()
+
+    def _ask_the_fire(self) -> None:
+        """Where every drone of the host is now (dropped ones too: the answer
+        covers them all, as the in-process engine's reading does)."""
+        d = self.drones
+        poses = np.zeros(len(d.ids), dtype=POSE_POINT)
+        poses["drone"], poses["x"], poses["y"] = d.ids, d.position[:, 0], d.position[:, 1]
+        poses["z"] = np.where(d.airborne, self.altitude, 0.0)
+        self._probe = cloud_message(poses, tick_stamp(self.tick + 1, self.freq))
+        self._probes_pub.publish(self._probe)
 
     def _decide(self) -> None:
         d, k = self.drones, self.tick
         command, land = self._command
-        d.sense(self._grid.temperature_at(self._field, d.position[:, 0], d.position[:, 1]))
+        d.sense(self._temperature)
         d.decide(
             Phase(int(command["phase"])),
             land,
@@ -137,4 +163,4 @@ class MissionHost(Host):
         self._reports_pub.publish(self._reports)
         self._next_tick()
         self._stepped = False
-        self._field = self._command = None
+        self._temperature = self._command = self._probe = None
