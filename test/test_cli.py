@@ -88,6 +88,9 @@ def regular_file(tmp_path):
         ),
         (lambda tmp: ["--processes", "0"], "--processes"),
         (lambda tmp: ["-n", "4", "--processes", "5"], "--processes"),
+        (lambda tmp: ["-n", "4", "--remote-drones", "2-4"], "--remote-drones 2-4"),
+        (lambda tmp: ["-n", "4", "--remote-drones", "two"], "'two'"),
+        (lambda tmp: ["-n", "4", "--remote-drones", "2-3", "--processes", "3"], "--processes"),
         (
             lambda tmp: [
                 "--engine",
@@ -115,6 +118,9 @@ def regular_file(tmp_path):
         "negative seed",
         "processes 0",
         "processes > n",
+        "remote beyond n",
+        "remote not a range",
+        "processes > local",
         "output under file",
         "output is file",
     ],

@@ -17,6 +17,22 @@ def split_drones(n: int, processes: int) -> list[range]:
     return [range(a, b) for a, b in zip(bounds, bounds[1:])]
 
 
+def host_ranges(n: int, processes: int, elsewhere: range = range(0)) -> list[range]:
+    """The drone ranges of this machine's host processes: the drones not in
+    `elsewhere` (hosted on another machine) in `processes` near-equal parts,
+    a part that would span `elsewhere` split in two."""
+    local = [i for i in range(n) if i not in elsewhere]
+    ranges = []
+    for part in split_drones(len(local), processes):
+        ids = local[part.start : part.stop]
+        first = 0
+        for k in range(1, len(ids) + 1):
+            if k == len(ids) or ids[k] != ids[k - 1] + 1:
+                ranges.append(range(ids[first], ids[k - 1] + 1))
+                first = k
+    return ranges
+
+
 def default_processes(n: int) -> int:
     """One host per 50 drones, but no more hosts than cores (and 4): on 2
     cores, 4 hosts ran the N = 300 crossing at 17 ticks/s and 2 hosts at 23."""

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from stig_bringup.deployment import child_environment, cpu_split, default_processes, split_drones
+from stig_bringup.deployment import child_environment, cpu_split, default_processes, host_ranges
 from stig_bringup.inprocess import run_inprocess
 from stig_bringup.plots import plot_mission, plot_trajectories
 from stig_bringup.rosbag import write_recording
@@ -36,6 +36,7 @@ from stig_interfaces_py.config import (
 )
 from stig_interfaces_py.graph_lock import LOCK_FD_VARIABLE, DomainBusy, domain_id, take_domain_lock
 from stig_interfaces_py.process import CPUS_VARIABLE, peak_rss_mb
+from stig_interfaces_py.readiness import parse_drone_range
 from stig_interfaces_py.topics import CLOCK
 from stig_mission.results import load_snapshots
 from stig_signal_world.world import SignalWorld
@@ -67,6 +68,13 @@ def parse_args(argv):
         "--processes",
         type=int,
         help="drone host processes (default: one per 50 drones, at most one per core and 4)",
+    )
+    p.add_argument(
+        "--remote-drones",
+        metavar="FIRST-LAST",
+        help="drones whose host runs on another machine, which joins the graph with "
+        "`stig-drone-host --config OUTPUT/scenario.yaml --drones FIRST-LAST` "
+        "(see the README: hosts on other machines)",
     )
     p.add_argument(
         "--engine",
@@ -258,6 +266,7 @@ class RosRun:
         real_time: bool,
         domain_lock,
         received: list,
+        remote: range = range(0),
     ):
         self.config = config
         self.received = received
@@ -310,7 +319,7 @@ class RosRun:
             ]
         self.hosts = [
             start(f"host_{k}", "stig_swarm_drone.host", "--drones", f"{ids.start}-{ids.stop - 1}")
-            for k, ids in enumerate(split_drones(config["drones"], processes))
+            for k, ids in enumerate(host_ranges(config["drones"], processes, remote))
         ]
         self.children = [*self.reporting, *self.hosts]
         self._ended = set()
@@ -454,14 +463,26 @@ class RosRun:
 
 def run_ros(config: dict, args, output: Path, domain_lock, received: list) -> dict:
     shm_before = shm_files()
+    remote = args.remote_drones or range(0)
+    local = config["drones"] - len(remote)
+    if remote:
+        print(
+            f"{PROG}: drones {remote.start}-{remote.stop - 1} wait for their host on another "
+            f"machine: stig-drone-host --config {(output / 'scenario.yaml').resolve()} "
+            f"--drones {remote.start}-{remote.stop - 1} (same ROS_DOMAIN_ID; they are lost "
+            f"after lockstep.startup_timeout_s = {config['lockstep']['startup_timeout_s']:g} s)",
+            file=sys.stderr,
+            flush=True,
+        )
     run = RosRun(
         config,
         output / "scenario.yaml",
         output,
-        args.processes or default_processes(config["drones"]),
+        min(args.processes or default_processes(local), local),
         args.real_time,
         domain_lock,
         received,
+        remote,
     )
     try:
         run.follow()
@@ -593,10 +614,21 @@ def main(argv=None) -> int:
         return fail(
             f"collision avoidance '{config['swarm']['avoidance']}' runs on --engine inprocess only"
         )
-    if args.processes is not None and not 1 <= args.processes <= config["drones"]:
+    if args.remote_drones is not None:
+        try:
+            args.remote_drones = parse_drone_range(args.remote_drones)
+        except ValueError:
+            return fail(f"--remote-drones: not a drone range like 50-99: {args.remote_drones!r}")
+        if args.remote_drones.stop > config["drones"] or args.engine != "ros":
+            return fail(
+                f"--remote-drones {args.remote_drones.start}-{args.remote_drones.stop - 1} needs "
+                f"--engine ros and drones among the scenario's {config['drones']}"
+            )
+    local = config["drones"] - len(args.remote_drones or ())
+    if args.processes is not None and not 1 <= args.processes <= max(1, local):
         return fail(
-            f"--processes must be between 1 and the number of drones ({config['drones']}), "
-            f"got {args.processes}"
+            f"--processes must be between 1 and the number of drones this machine hosts "
+            f"({local}), got {args.processes}"
         )
     domain_lock = None
     if args.engine == "ros":

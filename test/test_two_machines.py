@@ -1,0 +1,171 @@
+"""Drone hosts on a second machine: two Linux network namespaces joined by a
+veth pair that this test makes, one for the spawner's graph and one for a
+drone host started by hand, as a user would on another machine. Shared
+memory is off (Fast DDS over UDP only), traffic stays on the pair's own
+addresses, and the run must equal the in-process engine's. Skipped where
+namespaces cannot be made (it needs root and `ip`)."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+
+from stig_bringup.deployment import host_ranges
+from stig_bringup.inprocess import run_inprocess
+from stig_interfaces_py.config import load_config
+
+ROS_DOMAIN = 76
+SPAWN = Path(__file__).resolve().parents[1] / "scripts" / "spawn_swarm.py"
+ADDRESSES = ("10.231.77.1", "10.231.77.2")  # only inside the two namespaces
+BOUND_S = 300.0  # fails a run that hangs; a healthy one ends long before
+
+
+def ip(*args: str) -> str:
+    return subprocess.run(["ip", *args], check=True, capture_output=True, text=True).stdout
+
+
+@pytest.fixture
+def machines():
+    """Two namespaces ("machines") a and b, a veth pair between them; removed at teardown."""
+    if shutil.which("ip") is None or os.geteuid() != 0:
+        pytest.skip("needs root and iproute2's `ip` to make network namespaces")
+    tag = uuid.uuid4().hex[:6]
+    names = (f"stig_a_{tag}", f"stig_b_{tag}")
+    veth = (f"sva{tag}", f"svb{tag}")
+    made = []
+    try:
+        for name in names:
+            try:
+                ip("netns", "add", name)
+            except subprocess.CalledProcessError as err:
+                pytest.skip(f"cannot make a network namespace here: {err.stderr.strip()}")
+            made.append(name)
+        ip(
+            "link",
+            "add",
+            veth[0],
+            "netns",
+            names[0],
+            "type",
+            "veth",
+            "peer",
+            veth[1],
+            "netns",
+            names[1],
+        )
+        for name, end, address in zip(names, veth, ADDRESSES):
+            ip("-n", name, "link", "set", "lo", "up")
+            ip("-n", name, "addr", "add", f"{address}/24", "dev", end)
+            ip("-n", name, "link", "set", end, "up")
+        # Fast DDS takes the interfaces that are up when a participant starts:
+        # wait until both ends have carrier.
+        deadline = time.monotonic() + BOUND_S
+        while not all(
+            "state UP" in ip("-n", name, "-o", "link", "show", "dev", end)
+            for name, end in zip(names, veth)
+        ):
+            assert time.monotonic() < deadline, "the veth pair never came up"
+            time.sleep(0.05)
+        yield names
+    finally:
+        for name in made:
+            subprocess.run(["ip", "netns", "del", name], capture_output=True)
+
+
+def machine_environment() -> dict:
+    """Discovery over the namespace's subnet (multicast on the veth pair), with
+    UDP only: no shared memory between the two "machines"."""
+    return dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(ROS_DOMAIN),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET",
+        FASTDDS_BUILTIN_TRANSPORTS="UDPv4",
+    )
+
+
+def test_a_host_on_a_second_machine_joins_the_graph_and_the_run_equals_the_inprocess_one(
+    machines, tmp_path
+):
+    scenario = tmp_path / "crossing.yaml"
+    scenario.write_text("scenario: crossing\ndrones: 6\nspeed: 10.0\nmax_sim_time: 40.0\n")
+    output = tmp_path / "run"
+    started = []
+
+    def start(machine, env, *cmd):
+        proc = subprocess.Popen(
+            ["ip", "netns", "exec", machine, sys.executable, *cmd],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        started.append(proc)
+        return proc
+
+    try:
+        graph = start(
+            machines[0],
+            machine_environment(),
+            str(SPAWN),
+            "--scenario",
+            str(scenario),
+            "--remote-drones",
+            "3-5",
+            "--processes",
+            "1",
+            "--output",
+            str(output),
+        )
+        remote = start(
+            machines[1],
+            machine_environment(),
+            "-m",
+            "stig_swarm_drone.host",
+            "--config",
+            str(scenario),
+            "--drones",
+            "3-5",
+        )
+        out, err = graph.communicate(timeout=BOUND_S)
+        assert graph.returncode == 0, err
+        assert "drones 3-5 wait for their host on another machine" in err
+        remote.send_signal(signal.SIGTERM)  # a host runs until it is stopped
+        remote_out, remote_err = remote.communicate(timeout=BOUND_S)
+    finally:
+        for proc in started:
+            if proc.poll() is None:
+                proc.kill()
+            proc.communicate()
+    run = json.loads((output / "results.json").read_text())
+    reference = run_inprocess(load_config(str(scenario)))
+    assert run["completed"] and run["landed"] == 6 and run["lost_drones"] == []
+    for key in ("collisions", "mission_duration_s", "trajectory_digest"):
+        assert run[key] == reference[key], key
+    assert run["resends"] == 0 and run["processes"] == 1
+    remote_result = json.loads(remote_out.strip().splitlines()[-1])["result"]
+    assert remote_result["drones"] == "3-5" and remote_result["dropped"] == [], remote_err
+
+
+@pytest.mark.parametrize(
+    "n, processes, elsewhere",
+    [
+        (10, 2, range(0)),
+        (10, 2, range(3, 6)),
+        (10, 3, range(0, 4)),
+        (6, 1, range(3, 6)),
+        (7, 4, range(6, 7)),
+    ],
+)
+def test_this_machines_hosts_take_every_drone_not_hosted_elsewhere_once(n, processes, elsewhere):
+    ranges = host_ranges(n, processes, elsewhere)
+    hosted = [i for ids in ranges for i in ids]
+    assert sorted(hosted) == [i for i in range(n) if i not in elsewhere]
+    assert len(hosted) == len(set(hosted)) and all(len(ids) for ids in ranges)
+    assert processes <= len(ranges) <= processes + 1  # a part across the gap is split in two
