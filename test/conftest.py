@@ -56,3 +56,25 @@ def ros_context(request):
         yield context
     finally:
         rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture
+def reaped():
+    """Starts a process with piped text output; whatever of it still runs at
+    teardown is killed and reaped, also when the test failed."""
+    started = []
+
+    def start(cmd, env):
+        proc = subprocess.Popen(
+            cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        started.append(proc)
+        return proc
+
+    try:
+        yield start
+    finally:
+        for proc in started:
+            if proc.poll() is None:
+                proc.kill()
+            proc.communicate()

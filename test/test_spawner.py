@@ -36,28 +36,15 @@ def environment(domain=ROS_DOMAIN):
 
 
 @pytest.fixture
-def spawn():
+def spawn(reaped):
     """Starts spawn_swarm.py; kills whatever is left of it at teardown."""
-    started = []
 
     def _start(output, *args, domain=ROS_DOMAIN):
-        proc = subprocess.Popen(
-            [sys.executable, str(SPAWN), "--output", str(output), *args],
-            env=environment(domain),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
+        return reaped(
+            [sys.executable, str(SPAWN), "--output", str(output), *args], environment(domain)
         )
-        started.append(proc)
-        return proc
 
-    try:
-        yield _start
-    finally:
-        for proc in started:
-            if proc.poll() is None:
-                proc.kill()
-            proc.communicate()
+    return _start
 
 
 def results(output: Path) -> dict:

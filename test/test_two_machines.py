@@ -91,58 +91,37 @@ def machine_environment() -> dict:
 
 
 def test_a_host_on_a_second_machine_joins_the_graph_and_the_run_equals_the_inprocess_one(
-    machines, tmp_path
+    machines, reaped, tmp_path
 ):
     scenario = tmp_path / "crossing.yaml"
     scenario.write_text("scenario: crossing\ndrones: 6\nspeed: 10.0\nmax_sim_time: 40.0\n")
     output = tmp_path / "run"
-    started = []
 
-    def start(machine, env, *cmd):
-        proc = subprocess.Popen(
-            ["ip", "netns", "exec", machine, sys.executable, *cmd],
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
+    def start(machine, *cmd):
+        return reaped(
+            ["ip", "netns", "exec", machine, sys.executable, *cmd], machine_environment()
         )
-        started.append(proc)
-        return proc
 
-    try:
-        graph = start(
-            machines[0],
-            machine_environment(),
-            str(SPAWN),
-            "--scenario",
-            str(scenario),
-            "--remote-drones",
-            "3-5",
-            "--processes",
-            "1",
-            "--output",
-            str(output),
-        )
-        remote = start(
-            machines[1],
-            machine_environment(),
-            "-m",
-            "stig_swarm_drone.host",
-            "--config",
-            str(scenario),
-            "--drones",
-            "3-5",
-        )
-        out, err = graph.communicate(timeout=BOUND_S)
-        assert graph.returncode == 0, err
-        assert "drones 3-5 wait for their host on another machine" in err
-        remote.send_signal(signal.SIGTERM)  # a host runs until it is stopped
-        remote_out, remote_err = remote.communicate(timeout=BOUND_S)
-    finally:
-        for proc in started:
-            if proc.poll() is None:
-                proc.kill()
-            proc.communicate()
+    graph = start(
+        machines[0],
+        str(SPAWN),
+        "--scenario",
+        str(scenario),
+        "--remote-drones",
+        "3-5",
+        "--processes",
+        "1",
+        "--output",
+        str(output),
+    )
+    remote = start(
+        machines[1], "-m", "stig_swarm_drone.host", "--config", str(scenario), "--drones", "3-5"
+    )
+    out, err = graph.communicate(timeout=BOUND_S)
+    assert graph.returncode == 0, err
+    assert "drones 3-5 wait for their host on another machine" in err
+    remote.send_signal(signal.SIGTERM)  # a host runs until it is stopped
+    remote_out, remote_err = remote.communicate(timeout=BOUND_S)
     run = json.loads((output / "results.json").read_text())
     reference = run_inprocess(load_config(str(scenario)))
     assert run["completed"] and run["landed"] == 6 and run["lost_drones"] == []
