@@ -371,9 +371,10 @@ def main() -> int:
     for n in args.drones:
         print(
             f"N = {n}: in-process is {rate[n, 'inprocess'] / rate[n, 'ros']:.1f}x the "
-            "distributed engine; "
-            f"the transport alone (no computation) tops out at {ceiling[n][0]:.0f} ticks/s, "
-            f"{ceiling[n][1]:.1f} ms of CPU a tick"
+            f"distributed engine (the graph at {rate[n, 'ros'] / rate[n, 'inprocess']:.0%} of "
+            "it); the transport alone (no computation) tops out at "
+            f"{ceiling[n][0]:.0f} ticks/s, {ceiling[n][1]:.1f} ms of CPU a tick (the graph at "
+            f"{rate[n, 'ros'] / ceiling[n][0]:.0%} of it)"
         )
     if mission:
         print(
