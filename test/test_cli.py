@@ -1,19 +1,14 @@
 """The spawn_swarm.py command line, run as a user would run it."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from scripts_run import run_script
 from stig_bringup.inprocess import run_inprocess
 from stig_interfaces_py.config import load_config
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "spawn_swarm.py"
-ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="61")
 CONTRACT = (
     "drones",
     "speed",
@@ -35,14 +30,7 @@ CONTRACT = (
 
 
 def spawn(*args, cwd):
-    return subprocess.run(
-        [sys.executable, str(SCRIPT), *map(str, args)],
-        cwd=cwd,
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    return run_script("spawn_swarm.py", *args, cwd=cwd, domain=61)
 
 
 def bad_scenario(tmp_path, text, name):

@@ -401,11 +401,13 @@ def test_the_world_and_the_supervisor_share_a_cpu_apart_from_the_drone_hosts(
 # -------------------------------------------------------------------------------------------------
 
 
-def test_a_killed_drone_host_loses_its_drones_and_the_run_still_ends(spawn, tmp_path):
-    proc = spawn(
-        tmp_path,
+def slow_crossing(spawn, output, max_sim_time, scenario="crossing"):
+    """Ten drones on two hosts at 2 m/s in real time: a run long enough to
+    harm one of its processes mid-flight."""
+    return spawn(
+        output,
         "--scenario",
-        "crossing",
+        scenario,
         "-n",
         "10",
         "--processes",
@@ -413,9 +415,13 @@ def test_a_killed_drone_host_loses_its_drones_and_the_run_still_ends(spawn, tmp_
         "--speed",
         "2",
         "--max-sim-time",
-        "6",
+        str(max_sim_time),
         "--real-time",
     )
+
+
+def test_a_killed_drone_host_loses_its_drones_and_the_run_still_ends(spawn, tmp_path):
+    proc = slow_crossing(spawn, tmp_path, 6)
     kids = wait_for_children(proc, 3)
     victim = child_running(proc, "--drones 5-9")
     clock(proc, 2.0)  # mid-run: the run lasts 6 s of sim time, paced to wall time
@@ -431,20 +437,7 @@ def test_a_killed_drone_host_loses_its_drones_and_the_run_still_ends(spawn, tmp_
 def test_a_frozen_drone_host_loses_its_drones_and_its_late_answers_change_nothing(spawn, tmp_path):
     timeout = tmp_path / "timeout.yaml"
     timeout.write_text("scenario: crossing\nlockstep:\n  drone_timeout_s: 1.0\n  hold_up_s: 0.5\n")
-    proc = spawn(
-        tmp_path / "run",
-        "--scenario",
-        str(timeout),
-        "-n",
-        "10",
-        "--processes",
-        "2",
-        "--speed",
-        "2",
-        "--max-sim-time",
-        "8",
-        "--real-time",
-    )
+    proc = slow_crossing(spawn, tmp_path / "run", 8, scenario=str(timeout))
     victim = child_running(proc, "--drones 5-9")
     clock(proc, 2.0)
     os.kill(victim, signal.SIGSTOP)
@@ -474,20 +467,7 @@ def test_a_killed_world_ends_the_run_with_status_1_the_results_so_far_and_nothin
     spawn, tmp_path
 ):
     before = shm_files()
-    proc = spawn(
-        tmp_path,
-        "--scenario",
-        "crossing",
-        "-n",
-        "10",
-        "--processes",
-        "2",
-        "--speed",
-        "2",
-        "--max-sim-time",
-        "20",
-        "--real-time",
-    )
+    proc = slow_crossing(spawn, tmp_path, 20)
     kids = wait_for_children(proc, 3)
     world = child_running(proc, "stig_signal_world")
     clock(proc, 2.0)

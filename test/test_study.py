@@ -2,14 +2,11 @@
 script on a reduced configuration (8 drones, a short mission, three rows)."""
 
 import csv
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from scripts_run import run_script
 from stig_bringup.study import (
     GRID_FREQS,
     GRID_SPEEDS,
@@ -29,8 +26,6 @@ from stig_bringup.study import (
     trend_checks,
 )
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "reproduce_table1.py"
-ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="91")
 X = np.array([1.5, 2.0, 2.5, 2.7, 3.0, 4.0])
 
 
@@ -146,14 +141,7 @@ fire:
 
 
 def reproduce(*args, cwd):
-    return subprocess.run(
-        [sys.executable, str(SCRIPT), *map(str, args)],
-        cwd=cwd,
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    return run_script("reproduce_table1.py", *args, cwd=cwd, domain=91)
 
 
 def test_a_reduced_sweep_writes_the_table_plot_and_checks(tmp_path):
