@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from stig_signal_world.field import sample_stencil, signal_strength, stencil_points
+from stig_signal_world.field import (
+    sample_stencil,
+    sample_stencil_numpy,
+    signal_strength,
+    stencil_points,
+)
+from stig_signal_world.field_kernel import summation_tree
 
 R_REF = 0.1
 
@@ -121,3 +127,55 @@ def test_stencil_samples_equal_the_field_at_the_stencil_points_bitwise():
     emitters = positions[rng.permutation(400)[:300]]
     pointwise = signal_strength(stencil_points(positions, 0.3), emitters, 1.3)
     assert np.array_equal(sample_stencil(positions, emitters, 0.3, 1.3), pointwise)
+
+
+@pytest.mark.parametrize(
+    "emitters",
+    # one block with and without a rest; the tree's first splits; past numpy's 8192-element
+    # buffer
+    [1, 3, 7, 8, 9, 16, 17, 127, 128, 129, 136, 255, 256, 257, 1000, 1001, 3000, 9001],
+)
+def test_the_compiled_kernel_gives_the_numpy_reference_bit_for_bit(emitters):
+    rng = np.random.default_rng(emitters)
+    positions = rng.uniform(0.0, 100.0, (emitters, 2))
+    positions[: emitters // 3] *= 0.01  # a crowd inside r_ref: saturated terms
+    drones = positions[rng.integers(0, emitters, 300 if emitters < 3000 else 20)]
+    assert np.array_equal(
+        sample_stencil(drones, positions, 0.1, R_REF),
+        sample_stencil_numpy(drones, positions, 0.1, R_REF),
+    )
+
+
+@pytest.mark.parametrize("emitters", [5, 128, 129, 1000, 2500])
+def test_the_summation_tree_is_numpys_pairwise_sum(emitters):
+    # The tree alone, walked in Python over a vector numpy then sums itself.
+    values = np.random.default_rng(1).lognormal(0.0, 3.0, emitters)
+    stack = []
+    for start, length in summation_tree(emitters):
+        if start == -1:
+            right = stack.pop()
+            stack.append(stack.pop() + right)
+            continue
+        block = values[start : start + length]
+        if length < 8:
+            total = 0.0
+            rest = block
+        else:
+            lanes = block[:8].copy()
+            for k in range(8, length - length % 8, 8):
+                lanes += block[k : k + 8]
+            total = ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + (
+                (lanes[4] + lanes[5]) + (lanes[6] + lanes[7])
+            )
+            rest = block[length - length % 8 :]
+        for v in rest:
+            total += v
+        stack.append(total)
+    assert len(stack) == 1 and stack[0] == values.sum()
+
+
+def test_no_emitters_and_no_drones():
+    assert np.array_equal(
+        sample_stencil(np.ones((2, 2)), np.zeros((0, 2)), 0.1, R_REF), 0.0 * np.ones((2, 3, 3))
+    )
+    assert sample_stencil(np.zeros((0, 2)), np.ones((4, 2)), 0.1, R_REF).shape == (0, 3, 3)

@@ -14,7 +14,7 @@ from stig_interfaces_py.config import (
     max_step,
     save_config,
 )
-from stig_interfaces_py.layout import crossing_rings, initial_layout
+from stig_interfaces_py.layout import crossing_discs, crossing_rings, initial_layout
 
 
 def write(tmp_path, text, name="user.yaml"):
@@ -254,3 +254,48 @@ def test_drones_fill_the_outer_ring_first():
     config = layout_config(20, jitter=0.0)
     start, _ = initial_layout(config)
     np.testing.assert_allclose(np.linalg.norm(start - 50.0, axis=1), 45.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("drones", [1, 99, 100, 101, 250, 3000])
+def test_the_scaled_crossing_flies_discs_of_the_100_drone_crossing_side_by_side(drones):
+    config = load_config("crossing_scaled", {"drones": drones, "crossing": {"jitter": 0.0}})
+    start, goal = initial_layout(config)
+    centres, disc = crossing_discs(config)
+    assert len(centres) == -(-drones // 100) and np.bincount(disc).max() == min(drones, 100)
+    for k, centre in enumerate(centres):
+        mine = disc == k
+        # each disc is the default crossing of its drones, about its own centre
+        expected = initial_layout(
+            load_config("crossing", {"drones": int(mine.sum()), "crossing": {"jitter": 0.0}})
+        )[0]
+        np.testing.assert_allclose(start[mine] - centre, expected - 50.0, atol=1e-9)
+        np.testing.assert_allclose(start[mine] + goal[mine] - 2 * centre, 0.0, atol=1e-9)
+    # neighbouring discs leave 5 m of clear air between their outer rings
+    if len(centres) > 1:
+        gap = np.sqrt(((centres[:, None] - centres[None]) ** 2).sum(-1))
+        gap[np.diag_indices(len(centres))] = np.inf
+        assert gap.min() == pytest.approx(100.0)
+    assert np.all((0 <= start) & (start <= config["domain_size"]))
+
+
+def test_one_disc_is_the_default_crossing_bit_for_bit():
+    default = initial_layout(load_config("crossing", {"drones": 300}))
+    capped = initial_layout(
+        load_config("crossing", {"drones": 300, "crossing": {"disc_drones": 300}})
+    )
+    assert all(np.array_equal(a, b) for a, b in zip(default, capped, strict=True))
+
+
+def test_scaled_crossings_that_do_not_fit_name_the_domain_they_need():
+    with pytest.raises(
+        ScenarioError, match=r"7 x 7 discs 100 m apart: set 'domain_size' to at least 700 m"
+    ):
+        load_config("crossing_scaled", {"drones": 3601})
+    with pytest.raises(ScenarioError, match=r"'crossing.disc_drones' must be >= 0"):
+        load_config("crossing", {"crossing": {"disc_drones": -1}})
+    with pytest.raises(
+        ScenarioError, match=r"200 drones do not fit on crossing rings of radius 10.0"
+    ):
+        load_config(
+            "crossing_scaled", {"drones": 400, "crossing": {"disc_drones": 200, "radius": 10.0}}
+        )

@@ -1,14 +1,18 @@
 """Throughput of both engines and of the fire model, as figures.
 
     python scripts/benchmark.py [--drones 100 300 1000] [--sim-time 6] [--mission-sim-time 30]
-                                [--processes P]
+                                [--processes P] [--scaling-drones 100 300 1000 3000]
+                                [--plot scaling.png]
 
 Runs the crossing scenario at f = 30 Hz for a fixed simulated time with each
 engine (each run a fresh spawn_swarm.py process) and prints ticks per second,
 real-time factor and peak memory, and the in-process / distributed ratio;
 then the same for the first seconds of the 100-drone firefighting mission
 (take-off, water, the fight), and that mission through the graph on a 200 m
-domain, whose fire field is four times the size, against the 100 m one.
+domain, whose fire field is four times the size, against the 100 m one;
+then the scaled crossing (side-by-side crossings of 100 drones each, so
+the density stays that of N = 100) at N = 100 to 3000 in both engines,
+with startup and peak memory per process, drawn in a plot.
 It also measures the transport's own ceiling: the same lockstep of a signal
 per drone and an answer per host, on the same topics and QoS, with no
 computation at all (hosts echo fixed poses), and the CPU time that costs a
@@ -31,6 +35,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import PointCloud2
 from tqdm import tqdm
 
+from stig_bringup.plots import plot_scaling
 from stig_bringup.render_fire import default_fire
 from stig_fire_sim.model import FireModel
 from stig_interfaces_py.conversions import (
@@ -42,7 +47,7 @@ from stig_interfaces_py.conversions import (
     tick_stamp,
 )
 from stig_signal_world.collisions import contact_pairs
-from stig_signal_world.field import sample_stencil
+from stig_signal_world.field import sample_stencil, sample_stencil_numpy
 
 
 def run(
@@ -214,20 +219,24 @@ def mean_seconds(call, repeats: int) -> float:
 
 
 def core_timings() -> list[str]:
-    """The world's two numpy kernels a tick and the per-message decoding, timed alone."""
+    """The world's two kernels a tick (the field compiled and in numpy, the
+    reference it equals bit for bit) and the per-message decoding, timed alone."""
     rng = np.random.default_rng(0)
     lines = []
-    for n in (100, 1000):
+    for n in (100, 1000, 3000):
         start = rng.uniform(0.0, 100.0, (n, 2))
         end = start + rng.normal(0.0, 0.2, (n, 2))
-        repeats = 200 if n == 100 else 10
+        repeats = {100: 200, 1000: 10, 3000: 3}[n]
+        sample_stencil(start, start, 0.1, 0.1)  # compiled or loaded from numba's cache
         field = mean_seconds(lambda s=start: sample_stencil(s, s, 0.1, 0.1), repeats)
+        numpy_field = mean_seconds(lambda s=start: sample_stencil_numpy(s, s, 0.1, 0.1), repeats)
         pairs = mean_seconds(
             lambda s=start, e=end, n=n: contact_pairs(s, e, np.ones(n, dtype=bool), 0.5, 0.34),
             repeats,
         )
         lines.append(
-            f"world kernels at N = {n}: field {field * 1e3:.2f} ms, collision pairs "
+            f"world kernels at N = {n}: field {field * 1e3:.2f} ms (numpy "
+            f"{numpy_field * 1e3:.2f} ms, {numpy_field / field:.1f}x), collision pairs "
             f"{pairs * 1e3:.2f} ms a tick"
         )
     signal = encode_stencil(np.ones((3, 3)), 0)
@@ -295,6 +304,27 @@ def print_rows(rows) -> dict:
     return rate
 
 
+def process_memory(result: dict) -> dict[str, float]:
+    """Peak resident memory (MiB) of the run's biggest process of each kind."""
+    return {
+        kind: max(value) if isinstance(value, list) else value
+        for kind, value in result["peak_rss_mb"].items()
+    }
+
+
+def print_scaling(rows) -> None:
+    print(
+        f"{'N':>5} {'engine':<11} {'ticks/s':>9} {'x real time':>11} {'startup s':>9}  "
+        "peak MiB per process"
+    )
+    for n, engine, r in rows:
+        memory = ", ".join(f"{kind} {mib:.0f}" for kind, mib in process_memory(r).items())
+        print(
+            f"{n:>5} {engine:<11} {r['ticks'] / r['wall_time_s']:>9.1f} "
+            f"{r['real_time_factor']:>11.2f} {r['startup_s']:>9.2f}  {memory}"
+        )
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--drones", type=int, nargs="+", default=[100, 300, 1000])
@@ -313,16 +343,38 @@ def main() -> int:
     parser.add_argument(
         "--processes", type=int, help="drone host processes for the ros engine (default: auto)"
     )
+    parser.add_argument(
+        "--scaling-drones",
+        type=int,
+        nargs="*",
+        default=[100, 300, 1000, 3000],
+        help="N of the scaled crossing (crossing_scaled: crossings of 100 drones side by "
+        "side), in both engines; none skips it (default: 100 300 1000 3000)",
+    )
+    parser.add_argument(
+        "--plot",
+        type=Path,
+        default=Path("scaling.png"),
+        help="where to draw the scaled crossing's ticks/s, startup and memory against N "
+        "(default: scaling.png)",
+    )
     args = parser.parse_args()
-    if any(n <= 0 for n in args.drones) or args.sim_time <= 0 or args.mission_sim_time < 0:
+    if (
+        any(n <= 0 for n in args.drones + args.scaling_drones)
+        or args.sim_time <= 0
+        or args.mission_sim_time < 0
+    ):
         print(
-            "benchmark.py: error: --drones and --sim-time must be > 0, --mission-sim-time >= 0",
+            "benchmark.py: error: --drones, --scaling-drones and --sim-time must be > 0, "
+            "--mission-sim-time >= 0",
             file=sys.stderr,
         )
         return 2
 
-    rows, mission, ceiling = [], [], {}
-    runs = 3 * len(args.drones) + (3 if args.mission_sim_time else 0)
+    rows, mission, ceiling, scaling = [], [], {}, []
+    runs = (
+        3 * len(args.drones) + (3 if args.mission_sim_time else 0) + 2 * len(args.scaling_drones)
+    )
     with (
         tempfile.TemporaryDirectory() as tmp,
         tqdm(total=runs, unit="run", file=sys.stderr) as bar,
@@ -362,6 +414,14 @@ def main() -> int:
                 )
                 mission.append((100, engine if domain_m == 100.0 else "ros 200 m", result))
                 bar.update()
+            for n in args.scaling_drones:
+                for engine in ("inprocess", "ros"):
+                    bar.set_description(f"scaled crossing {engine} N={n}")
+                    result = run(
+                        "crossing_scaled", engine, n, args.sim_time, args.processes, Path(tmp)
+                    )
+                    scaling.append((n, engine, result))
+                    bar.update()
         except RuntimeError as err:
             print(f"benchmark.py: error: {err}", file=sys.stderr)
             return 1
@@ -388,6 +448,14 @@ def main() -> int:
             f"{mission_rate[100, 'ros 200 m'] / mission_rate[100, 'ros']:.0%} of its speed "
             "on the 100 m one"
         )
+    if scaling:
+        print(
+            "scaled crossing (crossings of 100 drones side by side), f = 30 Hz, "
+            f"v = 10 m/s, {args.sim_time:g} s simulated per run"
+        )
+        print_scaling(scaling)
+        plot_scaling(scaling, args.plot)
+        print(f"scaling plot: {args.plot}")
     for line in core_timings():
         print(line)
     fire = benchmark_fire_step(200)

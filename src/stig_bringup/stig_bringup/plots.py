@@ -301,3 +301,44 @@ def plot_grid(speeds, freqs, c_over_t: np.ndarray, collisions: np.ndarray, path:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def plot_scaling(rows, path: Path) -> None:
+    """Ticks per second, startup and peak memory per process against N, for
+    each engine: rows of (N, engine, results)."""
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4), dpi=110)
+    for engine, style in (("inprocess", "o-"), ("ros", "s-")):
+        mine = sorted((n, r) for n, e, r in rows if e == engine)
+        if not mine:
+            continue
+        n = [k for k, _ in mine]
+        label = "in process" if engine == "inprocess" else "ROS graph"
+        axes[0].plot(n, [r["ticks"] / r["wall_time_s"] for _, r in mine], style, label=label)
+        axes[1].plot(n, [r["startup_s"] for _, r in mine], style, label=label)
+        kinds = mine[0][1]["peak_rss_mb"].keys()
+        for kind in kinds:
+            peak = [r["peak_rss_mb"][kind] for _, r in mine]
+            axes[2].plot(
+                n,
+                [max(p) if isinstance(p, list) else p for p in peak],
+                style,
+                label=f"{label}: {'a host' if kind == 'hosts' else kind}",
+            )
+    axes[0].axhline(30.0, color="grey", lw=0.8, ls="--", label="real time at 30 Hz")
+    for ax, title, unit in zip(
+        axes,
+        ("ticks per second", "startup (launch to first tick)", "peak memory per process"),
+        ("ticks/s", "s", "MiB"),
+        strict=True,
+    ):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("drones N")
+        ax.set_ylabel(unit)
+        ax.set_title(title)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("Scaled crossing (side-by-side crossings of 100 drones), f = 30 Hz, v = 10 m/s")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

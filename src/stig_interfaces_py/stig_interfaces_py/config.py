@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from stig_interfaces_py.layout import crossing_capacity, grid_side
+from stig_interfaces_py.layout import crossing_capacity, disc_pitch, grid_side
 
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
 DEFAULTS_FILE = SCENARIO_DIR / "defaults.yaml"
@@ -75,6 +75,7 @@ POSITIVE = {
 NON_NEGATIVE = {
     "seed",
     "crossing.jitter",
+    "crossing.disc_drones",
     "lockstep.resend_after_ticks",
     "fire.diffusivity_m2_s",
     "fire.heat_release_k_s",
@@ -222,19 +223,34 @@ def validate(config: dict) -> None:
     _validate_mission(config)
     _validate_fire(config)
     if config["scenario"] == "crossing":
-        if config["crossing"]["radius"] > config["domain_size"] / 2:
+        _validate_crossing(config)
+    else:
+        _validate_mission_layout(config)
+
+
+def _validate_crossing(config: dict) -> None:
+    crossing, n = config["crossing"], config["drones"]
+    radius, spacing = crossing["radius"], crossing["spacing"]
+    per_disc = crossing["disc_drones"] or n
+    if per_disc == n:
+        if radius > config["domain_size"] / 2:
             raise ScenarioError(
                 "parameter 'crossing.radius' must fit in the domain (at most domain_size / 2)"
             )
-        capacity = crossing_capacity(config["crossing"]["radius"], config["crossing"]["spacing"])
-        if config["drones"] > capacity:
-            raise ScenarioError(
-                f"{config['drones']} drones do not fit on crossing rings of radius "
-                f"{config['crossing']['radius']} m "
-                f"at {config['crossing']['spacing']} m spacing (at most {capacity})"
-            )
     else:
-        _validate_mission_layout(config)
+        side = int(np.ceil(np.sqrt(-(-n // per_disc))))
+        needed = side * disc_pitch(config)
+        if needed > config["domain_size"]:
+            raise ScenarioError(
+                f"{n} drones at 'crossing.disc_drones' {per_disc} fly on {side} x {side} discs "
+                f"{disc_pitch(config):g} m apart: set 'domain_size' to at least {needed:g} m"
+            )
+    capacity = crossing_capacity(radius, spacing)
+    if per_disc > capacity:
+        raise ScenarioError(
+            f"{per_disc} drones do not fit on crossing rings of radius {radius} m "
+            f"at {spacing} m spacing (at most {capacity})"
+        )
 
 
 def _point(config: dict, name: str, value=None) -> np.ndarray:

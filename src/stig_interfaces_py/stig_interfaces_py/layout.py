@@ -21,11 +21,46 @@ def crossing_capacity(radius: float, spacing: float) -> int:
     return sum(count for _, count in crossing_rings(radius, spacing))
 
 
+def crossing_discs(config: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The crossing's discs: their centres (K, 2), on a square grid centred in
+    the domain and filled row by row from the south-west, and which disc
+    each drone flies in (N,). One disc holds all the drones unless
+    crossing.disc_drones > 0 caps it."""
+    crossing, n = config["crossing"], config["drones"]
+    per_disc = crossing["disc_drones"] or n
+    discs = -(-n // per_disc)
+    side = int(np.ceil(np.sqrt(discs)))
+    pitch = disc_pitch(config)
+    k = np.arange(discs)
+    grid = np.column_stack([k % side, k // side]) - (side - 1) / 2
+    centres = config["domain_size"] / 2 + pitch * grid
+    return centres, np.arange(n) // per_disc
+
+
+def disc_pitch(config: dict) -> float:
+    """Centre-to-centre distance of neighbouring crossing discs: two
+    spacings of clear air between their outer rings, each side."""
+    return 2 * (config["crossing"]["radius"] + 2 * config["crossing"]["spacing"])
+
+
+def _ring_offsets(radius: float, spacing: float, n: int) -> np.ndarray:
+    """Offsets (n, 2) from the centre of n starts, outer rings first."""
+    offsets = []
+    for r, capacity in crossing_rings(radius, spacing):
+        count = min(capacity, n - len(offsets))
+        angles = 2 * np.pi * np.arange(count) / count
+        offsets.extend(np.column_stack([r * np.cos(angles), r * np.sin(angles)]))
+        if len(offsets) == n:
+            break
+    return np.array(offsets)
+
+
 def initial_layout(config: dict) -> tuple[np.ndarray, np.ndarray]:
     """Start and goal positions (N, 2) of every drone; deterministic in the seed.
 
     Crossing: drones fill the outer rings first, evenly spaced on each; a
-    drone's goal is the point opposite its start through the centre.
+    drone's goal is the point opposite its start through the centre of its
+    disc (crossing_discs).
     Firefighting: every drone starts docked in its slot, and returns there.
     """
     if config["scenario"] == "firefighting":
@@ -33,15 +68,12 @@ def initial_layout(config: dict) -> tuple[np.ndarray, np.ndarray]:
         return dock, dock.copy()
     n = config["drones"]
     crossing = config["crossing"]
-    offsets = []
-    for r, capacity in crossing_rings(crossing["radius"], crossing["spacing"]):
-        count = min(capacity, n - len(offsets))
-        angles = 2 * np.pi * np.arange(count) / count
-        offsets.extend(np.column_stack([r * np.cos(angles), r * np.sin(angles)]))
-        if len(offsets) == n:
-            break
-    offsets = np.array(offsets)
-    centre = np.full(2, config["domain_size"] / 2)
+    centres, disc = crossing_discs(config)
+    offsets = np.empty((n, 2))
+    for k in range(len(centres)):
+        mine = disc == k
+        offsets[mine] = _ring_offsets(crossing["radius"], crossing["spacing"], int(mine.sum()))
+    centre = centres[disc]
     rng = np.random.default_rng(config["seed"])
     start = centre + offsets + rng.uniform(-crossing["jitter"], crossing["jitter"], (n, 2))
     goal = centre - offsets + rng.uniform(-crossing["jitter"], crossing["jitter"], (n, 2))

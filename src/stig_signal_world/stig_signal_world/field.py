@@ -3,10 +3,16 @@
 Every airborne drone m emits sigma_m(x) = r_ref^2 / |x - x_m|^2, saturating at 1
 inside r_ref. A drone only ever sees the sum over all emitters, sampled at the
 nine points of its stencil: its own position and its eight neighbours at
-spacing dx. Pure numpy; one call serves one drone or all of them.
+spacing dx. One call serves one drone or all of them.
+
+The numpy functions here are the definition; sample_stencil, what the
+engines call, runs the compiled kernel of field_kernel, which gives their
+numbers bit for bit (tested) several times faster.
 """
 
 import numpy as np
+
+from stig_signal_world.field_kernel import stencil_sums
 
 # Stencil offsets in units of dx, laid out as the rows of the sample grid:
 # row 0 is north (+y), column 0 is west (-x); the centre [1, 1] is the drone.
@@ -55,10 +61,26 @@ def stencil_points(positions: np.ndarray, dx: float) -> np.ndarray:
     return positions[:, None, None, :] + dx * STENCIL_OFFSETS
 
 
+def _stencil_lines(positions: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]:
+    """The x of each drone's three stencil columns and the y of its three
+    rows, (N, 3) each, as stencil_points computes them."""
+    return positions[:, 0, None] + dx * _COLUMN_X, positions[:, 1, None] + dx * _ROW_Y
+
+
 def sample_stencil(
     positions: np.ndarray, emitters: np.ndarray, dx: float, r_ref: float
 ) -> np.ndarray:
-    """Each drone's locally sampled field: (N, 3, 3) from positions (N, 2).
+    """Each drone's locally sampled field: (N, 3, 3) from positions (N, 2),
+    equal bit for bit to sample_stencil_numpy."""
+    column_x, row_y = _stencil_lines(positions, dx)
+    return stencil_sums(column_x, row_y, emitters, r_ref)
+
+
+def sample_stencil_numpy(
+    positions: np.ndarray, emitters: np.ndarray, dx: float, r_ref: float
+) -> np.ndarray:
+    """sample_stencil in numpy: the reference the compiled kernel is tested
+    against, and the benchmark's baseline.
 
     The same numbers as signal_strength(stencil_points(positions, dx), ...),
     bit for bit, at a third of the work: a stencil's three columns share
@@ -66,8 +88,7 @@ def sample_stencil(
     is computed once per column or row instead of once per point.
     """
     out = np.empty((len(positions), 3, 3))
-    column_x = positions[:, 0, None] + dx * _COLUMN_X  # (N, 3), as in stencil_points
-    row_y = positions[:, 1, None] + dx * _ROW_Y
+    column_x, row_y = _stencil_lines(positions, dx)
     block = max(1, _BLOCK_ELEMENTS // max(1, 9 * len(emitters)))
     for start in range(0, len(positions), block):
         stop = start + block

@@ -32,6 +32,7 @@ orca:
 crossing:
   radius: 45.0          # m, outer ring of starts, centred in the domain
   spacing: 2.5          # m, least start spacing along a ring and between rings (5x the collision distance)
+  disc_drones: 0        # > 0: the drones fly as independent crossings of at most this many each, on discs of the radius and spacing above laid side by side on a square grid (pitch 2 (radius + 2 spacing)), so density stays that of one disc whatever N; 0: one crossing of all the drones
   jitter: 0.2           # m, seeded random offset of every start and goal: breaks the perfect symmetry of the swap
   arrival_tolerance: 1.0  # m, distance to its goal at which a drone lands: the repulsion of neighbours still in the air holds a drone a few decimetres off its goal
 

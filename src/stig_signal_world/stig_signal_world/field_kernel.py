@@ -1,0 +1,127 @@
+"""The stencil samples' compiled kernel: the numbers of the numpy reference
+(field.sample_stencil_numpy), bit for bit, 5-8x faster at N = 1000.
+
+Bit-identity needs the same operations in the same order. Per pair it is
+the reference's: (x - x_m)^2 + (y - y_m)^2, the saturation max, one
+division (no fused multiply-add: numba contracts nothing without fastmath).
+Per point, the sum over emitters is numpy's pairwise summation of float64
+(numpy/_core/src/umath/loops_utils.h.src): blocks of at most 128 terms,
+each summed in 8 interleaved partial sums, joined by a binary tree whose
+shape depends only on the number of emitters. `summation_tree` writes that
+tree once per emitter count; the kernel walks it.
+
+Speed comes from the layout: a batch of drones is the innermost loop, so
+each of the 8 partial sums is a vector over the batch and every operation,
+the division included, runs on whole SIMD registers; the reference's
+temporaries (a few passes over 9 N M doubles) disappear.
+"""
+
+import functools
+
+import numpy as np
+from numba import njit
+
+# numpy's PW_BLOCKSIZE, and the interleaved partial sums of one block.
+PAIRWISE_BLOCK = 128
+PARTIAL_SUMS = 8
+# Drones summed side by side: their partial sums (8 x BATCH doubles) stay in L1.
+BATCH = 128
+# Depth of the tree's stack: 64 levels hold any count of emitters.
+_STACK = 64
+_JOIN = -1  # a tree step that adds the top two sums
+
+
+@functools.lru_cache(maxsize=32)
+def summation_tree(count: int) -> np.ndarray:
+    """numpy's pairwise summation of `count` terms as a postfix program:
+    rows (start, length) sum a block, rows (_JOIN, 0) add the top two sums."""
+    steps = []
+
+    def split(start: int, length: int) -> None:
+        if length <= PAIRWISE_BLOCK:
+            steps.append((start, length))
+            return
+        half = length // 2
+        half -= half % PARTIAL_SUMS
+        split(start, half)
+        split(start + half, length - half)
+        steps.append((_JOIN, 0))
+
+    split(0, count)
+    return np.array(steps, dtype=np.int64).reshape(-1, 2)
+
+
+@njit(cache=True, error_model="numpy", nogil=True, boundscheck=False)
+def _stencil_sums(column_x, row_y, emitter_x, emitter_y, r_ref2, tree, out):
+    n = column_x.shape[0]
+    partial = np.empty((PARTIAL_SUMS, BATCH))
+    stack = np.empty((_STACK, BATCH))
+    px = np.empty(BATCH)
+    py = np.empty(BATCH)
+    for first in range(0, n, BATCH):
+        b = min(BATCH, n - first)
+        for row in range(3):
+            for col in range(3):
+                for i in range(b):
+                    px[i] = column_x[first + i, col]
+                    py[i] = row_y[first + i, row]
+                top = 0
+                for step in range(tree.shape[0]):
+                    start = tree[step, 0]
+                    length = tree[step, 1]
+                    if start == _JOIN:
+                        top -= 1
+                        for i in range(b):
+                            stack[top - 1, i] = stack[top - 1, i] + stack[top, i]
+                        continue
+                    block = stack[top]
+                    rest = start
+                    if length < PARTIAL_SUMS:
+                        for i in range(b):
+                            block[i] = 0.0
+                    else:
+                        rest = start + length - length % PARTIAL_SUMS
+                        for k in range(start, rest, PARTIAL_SUMS):
+                            for j in range(PARTIAL_SUMS):
+                                ex = emitter_x[k + j]
+                                ey = emitter_y[k + j]
+                                lane = partial[j]
+                                for i in range(b):
+                                    dx = px[i] - ex
+                                    dy = py[i] - ey
+                                    value = r_ref2 / max(dx * dx + dy * dy, r_ref2)
+                                    lane[i] = value if k == start else lane[i] + value
+                        for i in range(b):
+                            block[i] = (
+                                (partial[0, i] + partial[1, i]) + (partial[2, i] + partial[3, i])
+                            ) + ((partial[4, i] + partial[5, i]) + (partial[6, i] + partial[7, i]))
+                    for k in range(rest, start + length):
+                        ex = emitter_x[k]
+                        ey = emitter_y[k]
+                        for i in range(b):
+                            dx = px[i] - ex
+                            dy = py[i] - ey
+                            block[i] += r_ref2 / max(dx * dx + dy * dy, r_ref2)
+                    top += 1
+                for i in range(b):
+                    # numpy's reduction adds the tree's sum to its identity, 0.0.
+                    out[first + i, row, col] = 0.0 + stack[0, i]
+
+
+def stencil_sums(
+    column_x: np.ndarray, row_y: np.ndarray, emitters: np.ndarray, r_ref: float
+) -> np.ndarray:
+    """Samples (N, 3, 3): the field of `emitters` (M, 2) at the stencil whose
+    columns are at column_x (N, 3) and rows at row_y (N, 3)."""
+    out = np.zeros((len(column_x), 3, 3))
+    if len(emitters) and len(column_x):
+        _stencil_sums(
+            np.ascontiguousarray(column_x),
+            np.ascontiguousarray(row_y),
+            np.ascontiguousarray(emitters[:, 0]),
+            np.ascontiguousarray(emitters[:, 1]),
+            r_ref * r_ref,
+            summation_tree(len(emitters)),
+            out,
+        )
+    return out
