@@ -68,6 +68,36 @@ def test_distributed_run_matches_inprocess_engine(graph):
         assert distributed[key] == reference[key], key
 
 
+# Every reading and flight setting off its default at once (issue 13).
+UNCERTAIN = {
+    "signal": {
+        "hears_itself": False,
+        "path_loss_exponent": 2.5,
+        "shadowing_db": 0.5,
+        "quantisation_db": 0.25,
+        "sensitivity_db": -45.0,
+        "delay_ticks": 2,
+    },
+    "dynamics": {"model": "point_mass", "max_acceleration_m_s2": 15.0},
+}
+
+
+def test_uncertain_readings_and_point_mass_flight_through_the_graph_match_the_inprocess_engine(
+    graph,
+):
+    config = small_config(**UNCERTAIN)
+    world = graph.add(WorldNode(config, context=graph.context))
+    graph.host(config, [0, 1, 2])
+    graph.host(config, range(3, config["drones"]))
+    graph.spin_until(lambda: world.done, 60.0)
+    distributed = world.summary()
+    reference = run_inprocess(config)
+    assert distributed["completed"]
+    for key in ("collisions", "ticks", "mission_duration_s", "trajectory_digest"):
+        assert distributed[key] == reference[key], key
+    assert reference["trajectory_digest"] != run_inprocess(small_config())["trajectory_digest"]
+
+
 def test_a_signal_that_comes_twice_within_a_tick_steps_its_drone_once(graph):
     """A signal asked again arrives before the host has the tick's others:
     the drone steps once and its random stream (swarm.stochastic) is drawn once."""

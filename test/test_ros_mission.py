@@ -30,6 +30,7 @@ from stig_interfaces_py.records import COMMAND, REPORT, Mode, Phase
 from stig_mission.supervisor_node import SupervisorNode
 from stig_signal_world.world_node import WorldNode
 from test_mission import SMALL
+from test_ros_lockstep import UNCERTAIN
 
 ROS_DOMAIN = 73
 
@@ -90,6 +91,19 @@ def test_small_mission_through_the_graph_reaches_landed_and_matches_the_inproces
     assert (
         distributed["resends"] == distributed["supervisor_resends"] == 0
     )  # the handshake lost no first message
+
+
+def test_a_mission_with_uncertain_readings_and_point_mass_flight_matches_the_inprocess_engine(
+    graph, small
+):
+    config = {**small, **{key: {**small[key], **value} for key, value in UNCERTAIN.items()}}
+    world, supervisor, fire, _ = mission_graph(graph, config, [range(0, 4), range(4, 10)])
+    graph.spin_until(lambda: world.done and supervisor.done and fire.done, 120.0)
+    distributed = {**world.summary(), **supervisor.results(), **fire.results}
+    reference = run_inprocess(config)
+    assert distributed["completed"]
+    for key in ("collisions", "ticks", "trajectory_digest", "phases", "water_drops"):
+        assert distributed[key] == reference[key], key
 
 
 def test_a_host_that_hangs_mid_mission_loses_its_drones_and_the_mission_still_ends(graph, small):

@@ -20,6 +20,7 @@ DEFAULTS_FILE = SCENARIO_DIR / "defaults.yaml"
 KINDS = ("crossing", "firefighting")
 AVOIDANCE_METHODS = ("stigmergy", "none", "orca")  # swarm.avoidance; the first is the paper's
 ATTRACTORS = ("pso", "spread")  # mission.attractor; the first is the paper's
+DYNAMICS = ("kinematic", "point_mass")  # dynamics.model; the first is the paper's
 
 # Keys that must be strictly positive numbers.
 POSITIVE = {
@@ -62,6 +63,9 @@ POSITIVE = {
     "fire.ignition_spot_temperature_k",
     "fire.surface_areal_mass_kg_m2",
     "fire.surface_specific_heat_j_kg_k",
+    "signal.path_loss_exponent",
+    "dynamics.time_constant_s",
+    "dynamics.max_acceleration_m_s2",
     "orca.sensing_radius_m",
     "orca.time_horizon_s",
     "orca.max_neighbours",
@@ -76,6 +80,9 @@ NON_NEGATIVE = {
     "seed",
     "crossing.jitter",
     "crossing.disc_drones",
+    "signal.shadowing_db",
+    "signal.quantisation_db",
+    "signal.delay_ticks",
     "lockstep.resend_after_ticks",
     "fire.diffusivity_m2_s",
     "fire.heat_release_k_s",
@@ -220,6 +227,7 @@ def validate(config: dict) -> None:
     if not 0.0 <= swarm["u"] <= 1.0:
         raise ScenarioError(f"parameter 'swarm.u' must be in [0, 1], got {swarm['u']}")
     _choice(config, "swarm.avoidance", AVOIDANCE_METHODS)
+    _choice(config, "dynamics.model", DYNAMICS)
     _validate_mission(config)
     _validate_fire(config)
     if config["scenario"] == "crossing":

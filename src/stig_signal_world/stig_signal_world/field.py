@@ -1,7 +1,8 @@
 """Cumulative signal strength field (paper eq. 4) and its 3x3 stencil samples.
 
-Every airborne drone m emits sigma_m(x) = r_ref^2 / |x - x_m|^2, saturating at 1
-inside r_ref. A drone only ever sees the sum over all emitters, sampled at the
+Every airborne drone m emits sigma_m(x) = (r_ref / |x - x_m|)^n, saturating
+at 1 inside r_ref; n = 2 (free space, the paper's) unless signal.path_loss_exponent
+says otherwise. A drone only ever sees the sum over all emitters, sampled at the
 nine points of its stencil: its own position and its eight neighbours at
 spacing dx. One call serves one drone or all of them.
 
@@ -27,16 +28,21 @@ _ROW_Y = STENCIL_OFFSETS[:, 0, 1]  # north to south
 _BLOCK_ELEMENTS = 1 << 18
 
 
-def _accumulate(dist2: np.ndarray, r_ref: float, out: np.ndarray) -> None:
-    """out = sum over the last axis of r_ref^2 / max(dist2, r_ref^2); dist2 is overwritten."""
+def _accumulate(dist2: np.ndarray, r_ref: float, exponent: float, out: np.ndarray) -> None:
+    """out = sum over the last axis of (r_ref^2 / max(dist2, r_ref^2))^(exponent / 2);
+    dist2 is overwritten."""
     r_ref2 = r_ref * r_ref
     # Inside r_ref the quotient is r_ref^2 / r_ref^2, exactly 1.
     np.maximum(dist2, r_ref2, out=dist2)
     np.divide(r_ref2, dist2, out=dist2)
+    if exponent != 2.0:
+        np.power(dist2, exponent / 2.0, out=dist2)
     dist2.sum(axis=-1, out=out)
 
 
-def signal_strength(points: np.ndarray, emitters: np.ndarray, r_ref: float) -> np.ndarray:
+def signal_strength(
+    points: np.ndarray, emitters: np.ndarray, r_ref: float, exponent: float = 2.0
+) -> np.ndarray:
     """Cumulative field at `points` (..., 2) from `emitters` (M, 2).
 
     Each point's contributions are summed over the emitters in their given
@@ -52,7 +58,7 @@ def signal_strength(points: np.ndarray, emitters: np.ndarray, r_ref: float) -> n
         dy = chunk[:, 1, None] - emitters[:, 1]
         dist2 = dx * dx
         dist2 += dy * dy
-        _accumulate(dist2, r_ref, out[start : start + block])
+        _accumulate(dist2, r_ref, exponent, out[start : start + block])
     return out.reshape(points.shape[:-1])
 
 
@@ -68,16 +74,30 @@ def _stencil_lines(positions: np.ndarray, dx: float) -> tuple[np.ndarray, np.nda
 
 
 def sample_stencil(
-    positions: np.ndarray, emitters: np.ndarray, dx: float, r_ref: float
+    positions: np.ndarray, emitters: np.ndarray, dx: float, r_ref: float, exponent: float = 2.0
 ) -> np.ndarray:
     """Each drone's locally sampled field: (N, 3, 3) from positions (N, 2),
-    equal bit for bit to sample_stencil_numpy."""
+    equal to sample_stencil_numpy: bit for bit at exponent 2, within a few
+    ulp (the two libraries' pow) at others."""
     column_x, row_y = _stencil_lines(positions, dx)
-    return stencil_sums(column_x, row_y, emitters, r_ref)
+    return stencil_sums(column_x, row_y, emitters, r_ref, exponent)
+
+
+def own_stencil(
+    positions: np.ndarray, dx: float, r_ref: float, exponent: float = 2.0
+) -> np.ndarray:
+    """Each drone's own emission at its stencil (N, 3, 3): the term of
+    sample_stencil that a drone's own emitter adds."""
+    column_x, row_y = _stencil_lines(positions, dx)
+    dx2 = (column_x - positions[:, 0, None]) ** 2  # (N, 3)
+    dy2 = (row_y - positions[:, 1, None]) ** 2
+    own = np.empty((len(positions), 3, 3))
+    _accumulate((dx2[:, None, :] + dy2[:, :, None])[..., None], r_ref, exponent, own)
+    return own
 
 
 def sample_stencil_numpy(
-    positions: np.ndarray, emitters: np.ndarray, dx: float, r_ref: float
+    positions: np.ndarray, emitters: np.ndarray, dx: float, r_ref: float, exponent: float = 2.0
 ) -> np.ndarray:
     """sample_stencil in numpy: the reference the compiled kernel is tested
     against, and the benchmark's baseline.
@@ -97,6 +117,6 @@ def sample_stencil_numpy(
         dy2 = row_y[start:stop, :, None] - emitters[:, 1]
         dy2 *= dy2
         _accumulate(
-            dx2[:, None, :, :] + dy2[:, :, None, :], r_ref, out[start:stop]
+            dx2[:, None, :, :] + dy2[:, :, None, :], r_ref, exponent, out[start:stop]
         )  # (block, 3, 3, M)
     return out

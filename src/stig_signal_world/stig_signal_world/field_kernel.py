@@ -52,7 +52,7 @@ def summation_tree(count: int) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy", nogil=True, boundscheck=False)
-def _stencil_sums(column_x, row_y, emitter_x, emitter_y, r_ref2, tree, out):
+def _stencil_sums(column_x, row_y, emitter_x, emitter_y, r_ref2, half_exponent, tree, out):
     n = column_x.shape[0]
     partial = np.empty((PARTIAL_SUMS, BATCH))
     stack = np.empty((_STACK, BATCH))
@@ -90,6 +90,8 @@ def _stencil_sums(column_x, row_y, emitter_x, emitter_y, r_ref2, tree, out):
                                     dx = px[i] - ex
                                     dy = py[i] - ey
                                     value = r_ref2 / max(dx * dx + dy * dy, r_ref2)
+                                    if half_exponent != 1.0:
+                                        value = value**half_exponent
                                     lane[i] = value if k == start else lane[i] + value
                         for i in range(b):
                             block[i] = (
@@ -101,7 +103,10 @@ def _stencil_sums(column_x, row_y, emitter_x, emitter_y, r_ref2, tree, out):
                         for i in range(b):
                             dx = px[i] - ex
                             dy = py[i] - ey
-                            block[i] += r_ref2 / max(dx * dx + dy * dy, r_ref2)
+                            value = r_ref2 / max(dx * dx + dy * dy, r_ref2)
+                            if half_exponent != 1.0:
+                                value = value**half_exponent
+                            block[i] += value
                     top += 1
                 for i in range(b):
                     # numpy's reduction adds the tree's sum to its identity, 0.0.
@@ -109,7 +114,11 @@ def _stencil_sums(column_x, row_y, emitter_x, emitter_y, r_ref2, tree, out):
 
 
 def stencil_sums(
-    column_x: np.ndarray, row_y: np.ndarray, emitters: np.ndarray, r_ref: float
+    column_x: np.ndarray,
+    row_y: np.ndarray,
+    emitters: np.ndarray,
+    r_ref: float,
+    path_loss_exponent: float = 2.0,
 ) -> np.ndarray:
     """Samples (N, 3, 3): the field of `emitters` (M, 2) at the stencil whose
     columns are at column_x (N, 3) and rows at row_y (N, 3)."""
@@ -121,6 +130,7 @@ def stencil_sums(
             np.ascontiguousarray(emitters[:, 0]),
             np.ascontiguousarray(emitters[:, 1]),
             r_ref * r_ref,
+            path_loss_exponent / 2.0,
             summation_tree(len(emitters)),
             out,
         )

@@ -1,6 +1,6 @@
 """Ground truth of the swarm as the world sees it: where every drone is, which
 are airborne, which were lost, collisions and the trajectory digest. The world
-publishes only each drone's own stencil samples, never positions. Pure numpy."""
+publishes only each drone's own stencil readings, never positions. Pure numpy."""
 
 import hashlib
 
@@ -9,7 +9,8 @@ import numpy as np
 from stig_interfaces_py.config import max_step
 from stig_interfaces_py.layout import initial_layout
 from stig_signal_world.collisions import CollisionCounter
-from stig_signal_world.field import sample_stencil
+from stig_signal_world.field import own_stencil, sample_stencil
+from stig_signal_world.measurement import Delay, Receiver
 
 
 class SignalWorld:
@@ -21,9 +22,12 @@ class SignalWorld:
         collision_distance: float,
         max_step: float,
         airborne: np.ndarray | None = None,
+        path_loss_exponent: float = 2.0,
+        receiver: Receiver | None = None,
     ):
         """`airborne`: which drones start in the air (emitting, counted for
-        collisions); all of them if None."""
+        collisions); all of them if None. `receiver`: what a drone reads of
+        the field (stig_signal_world.measurement); the field itself if None."""
         self.position = np.array(start, dtype=np.float64)
         n = len(self.position)
         self.airborne = (
@@ -32,6 +36,9 @@ class SignalWorld:
         self.lost = np.zeros(n, dtype=bool)
         self.r_ref = r_ref
         self.stencil_dx = stencil_dx
+        self.path_loss_exponent = path_loss_exponent
+        self.receiver = receiver
+        self._delay = Delay(receiver.delay_ticks if receiver else 0, n)
         self.collisions = CollisionCounter(collision_distance, max_step)
         self.tick = 0
         self._digest = hashlib.sha256()
@@ -50,6 +57,8 @@ class SignalWorld:
             swarm["collision_distance"],
             max_step(config),
             airborne=np.full(len(start), config["scenario"] == "crossing"),
+            path_loss_exponent=config["signal"]["path_loss_exponent"],
+            receiver=Receiver.from_config(config),
         )
 
     @property
@@ -58,13 +67,27 @@ class SignalWorld:
         return np.flatnonzero(self.airborne & ~self.lost)
 
     def samples(self, flying: np.ndarray) -> np.ndarray:
-        """(len(flying), 3, 3) stencil samples of the cumulative field."""
+        """(len(flying), 3, 3) stencil readings of the cumulative field."""
         return self.samples_at(flying, self.position[flying])
 
     def samples_at(self, drones: np.ndarray, emitters: np.ndarray) -> np.ndarray:
-        """Stencil samples (len(drones), 3, 3) of the field of `emitters`
-        (the flying drones' positions, in drone order)."""
-        return sample_stencil(self.position[drones], emitters, self.stencil_dx, self.r_ref)
+        """What drones `drones` read (len(drones), 3, 3) at their stencils of
+        the field of `emitters` (the flying drones' positions, in drone
+        order). Any split of a tick's drones into calls reads the same."""
+        position = self.position[drones]
+        field = sample_stencil(
+            position, emitters, self.stencil_dx, self.r_ref, self.path_loss_exponent
+        )
+        if self.receiver is None:
+            return field
+        flying = self.airborne[drones] & ~self.lost[drones]
+        if not self.receiver.hears_itself:
+            # Sums of positive terms round monotonically: the rest is never below 0.
+            field[flying] -= own_stencil(
+                position[flying], self.stencil_dx, self.r_ref, self.path_loss_exponent
+            )
+        readings = self.receiver.read(field, drones, self.tick, len(self.position))
+        return self._delay(readings, drones, flying, self.tick)
 
     def advance(self, new_position: np.ndarray, airborne: np.ndarray) -> int:
         """Takes every drone's position after the step; returns new collisions."""

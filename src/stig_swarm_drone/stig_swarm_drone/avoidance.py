@@ -17,6 +17,7 @@ import numpy as np
 
 from stig_interfaces_py.config import max_step
 from stig_swarm_drone.controller import ControllerGains, control_step, limit_step, pso_target
+from stig_swarm_drone.dynamics import flown
 
 
 @dataclass(frozen=True)
@@ -101,7 +102,12 @@ class Orca:
 
 
 def steering(config: dict):
-    """The collision-avoidance method of swarm.avoidance."""
+    """The collision-avoidance method of swarm.avoidance, flown as
+    dynamics.model says."""
+    return flown(config, _avoidance(config))
+
+
+def _avoidance(config: dict):
     gains, step = ControllerGains.from_config(config), max_step(config)
     method = config["swarm"]["avoidance"]
     if method == "orca":

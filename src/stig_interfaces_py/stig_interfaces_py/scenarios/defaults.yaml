@@ -21,6 +21,23 @@ swarm:
   altitude: 10.0        # m, flight altitude; a landed drone is at altitude 0
   avoidance: stigmergy  # collision avoidance: stigmergy (the paper's); none (p* = p) or orca (baselines, in-process engine only)
 
+# What a drone reads of the field (the paper's future work: uncertainty). The
+# defaults are the paper's exact, instantaneous samples of a free-space field.
+signal:
+  hears_itself: true        # the field a drone reads holds its own emission (paper eq. 4, which adds no gradient to exact readings); false: its receiver filters out its own transmitter and reads the others' only
+  path_loss_exponent: 2.0   # n in sigma_m = (r_ref / d)^n; 2 is free space (paper eq. 4), 2.7-3.5 urban, up to 4-6 indoors
+  shadowing_db: 0.0         # standard deviation of log-normal shadowing on each reading, dB; real RSSI: 2-6 dB
+  quantisation_db: 0.0      # RSSI step, dB (a reading rounds to a multiple); 0: exact; real receivers: 0.5-1 dB
+  sensitivity_db: -200.0    # a reading below this reads nothing (0); 0 dB is one emitter at r_ref; -200: below any field
+  delay_ticks: 0            # a drone steers by the reading of this many ticks before
+
+# How a drone flies to the point its controller commands (the paper's future
+# work: flight dynamics).
+dynamics:
+  model: kinematic          # kinematic: it is there one period later (the paper's); point_mass: its velocity follows the command with a time constant and a maximum acceleration
+  time_constant_s: 0.1      # s, first-order velocity response (point_mass); small multirotors: 0.05-0.3 s
+  max_acceleration_m_s2: 20.0  # m/s2 (point_mass); about 2 g, a quick multirotor
+
 # The ORCA baseline (swarm.avoidance: orca), which knows the positions and
 # velocities of the drones within its sensing radius; its max speed is v.
 orca:
