@@ -55,7 +55,7 @@ class FirefightingRun:
         self.fire = FireModel(FireParameters.from_config(config))
         self.supervisor = Supervisor.from_config(config)
         self.swarm_best = NO_SWARM_BEST
-        self.record = MissionRecord(config["domain_size"], self.drones.position)
+        self.record = MissionRecord(config["domain_size"], self.drones.position, config["freq"])
         self.reports = self.drones.reports()
 
     def after_move(self, world) -> None:
@@ -76,7 +76,12 @@ class FirefightingRun:
         self.reports = drones.reports()
         self.supervisor.update(time_s, self.reports)
         self.swarm_best = swarm_best_of(self.reports, self.supervisor.lost)
-        self.record.add(time_s, self.supervisor, self.reports, lambda: self.fire.temperature)
+        self.record.add(
+            time_s,
+            self.supervisor,
+            self.reports,
+            lambda: (world.tick + 1, self.fire.temperature, self.fire.status()),
+        )
 
     def finished(self, world) -> bool:
         return self.supervisor.finished
@@ -99,12 +104,13 @@ def run_inprocess(
     on_progress=None,
     stop_requested=lambda: False,
     trajectory=None,
-    picture: Path | None = None,
+    record: Path | None = None,
 ) -> dict:
     """Runs the scenario; calls on_progress(world, status) every tick, where
     status() is the kind's status text (phase, fire);
     writes every drone's (x, y) at every tick to `trajectory` (.npy) and the
-    mission's top views to `picture` (.png, firefighting) if given."""
+    mission's record (snapshots and timeline, as the supervisor node writes
+    them) to `record` (.npz, firefighting) if given."""
     world = SignalWorld.from_config(config)
     run = RUNS[config["scenario"]](config)
     last_tick = max_ticks(config)
@@ -122,8 +128,6 @@ def run_inprocess(
     summary.update(run.results(world))
     if trajectory is not None:
         np.save(trajectory, np.stack(world.trajectory))
-    if picture is not None and isinstance(run, FirefightingRun):
-        from stig_bringup.plots import plot_mission  # matplotlib only when a picture is wanted
-
-        plot_mission(config, run.record.snapshots, summary, picture)
+    if record is not None and isinstance(run, FirefightingRun):
+        run.record.save(record)
     return summary

@@ -8,9 +8,8 @@ matplotlib.use("Agg")  # headless: files only
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from stig_bringup.render_fire import COLOUR_MAX_K  # noqa: E402
-from stig_interfaces_py.layout import initial_layout, mission_places  # noqa: E402
-from stig_interfaces_py.records import Mode  # noqa: E402
+from stig_bringup.scene import MODE_RGB, mission_outlines, temperature_scale  # noqa: E402
+from stig_interfaces_py.layout import initial_layout  # noqa: E402
 
 
 def plot_trajectories(config: dict, trajectory: np.ndarray, results: dict, path: Path) -> None:
@@ -44,16 +43,6 @@ def plot_trajectories(config: dict, trajectory: np.ndarray, results: dict, path:
     plt.close(fig)
 
 
-# Drone colours by mode, as in the paper's Figure 1.
-MODE_COLOURS = {
-    Mode.DOCKED: "black",
-    Mode.SEARCH: "white",
-    Mode.WATER: "cyan",
-    Mode.RECHARGING: "red",
-    Mode.HOVERING: "lime",
-    Mode.LANDING: "magenta",
-    Mode.LANDED: "black",
-}
 SITUATIONS = {
     "initial": "a) initial condition",
     "water": "b) water collection (cyan)",
@@ -64,37 +53,15 @@ SITUATIONS = {
 }
 
 
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Corners of the convex hull of (k, 2) points, counter-clockwise (monotone chain)."""
-    pts = sorted(map(tuple, points))
-
-    def half(sequence):
-        chain = []
-        for p in sequence:
-            while (
-                len(chain) >= 2
-                and (
-                    (chain[-1][0] - chain[-2][0]) * (p[1] - chain[-2][1])
-                    - (chain[-1][1] - chain[-2][1]) * (p[0] - chain[-2][0])
-                )
-                <= 0
-            ):
-                chain.pop()
-            chain.append(p)
-        return chain[:-1]
-
-    return np.array(half(pts) + half(reversed(pts)))
-
-
 def plot_mission(config: dict, snapshots: dict, results: dict, path: Path) -> None:
     """Top views at the first occurrence of the mission's main situations
     (paper Figure 1): temperature field, drones coloured by mode, the
-    recharging area (red circle), the water source (blue circle) and the
-    landing arena (the polygon around the docking slots and the waiting area)."""
+    recharging area (red circle), the water source (blue circle), the
+    waiting area (green) and the landing arena (dashed, around the docking
+    slots and the waiting area)."""
     size = config["domain_size"]
-    places = mission_places(config)
-    ambient = config["fire"]["ambient_temperature_k"]
-    arena = convex_hull(np.vstack([places["dock"], places["waiting"]]))
+    outlines = mission_outlines(config)
+    low_k, high_k = temperature_scale(config)
     fig, axes = plt.subplots(2, 3, figsize=(15, 10.4), dpi=100, constrained_layout=True)
     image = None
     for ax, (name, title) in zip(axes.flat, SITUATIONS.items()):
@@ -109,16 +76,13 @@ def plot_mission(config: dict, snapshots: dict, results: dict, path: Path) -> No
             origin="lower",
             extent=(0, size, 0, size),
             cmap="jet",
-            vmin=ambient,
-            vmax=COLOUR_MAX_K,
+            vmin=low_k,
+            vmax=high_k,
         )
-        for points, colour in ((places["dock"], "red"), (places["reservoir"], "blue")):
-            centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-            radius = 0.5 * np.linalg.norm(points.max(axis=0) - points.min(axis=0)) + 2.0
-            ax.add_patch(plt.Circle(centre, radius, fill=False, color=colour, lw=1.5))
-        ax.add_patch(plt.Polygon(arena, closed=True, fill=False, color="white", lw=1.0, ls="--"))
-        colours = [MODE_COLOURS[Mode(m)] for m in shot["mode"]]
-        ax.scatter(*shot["position"].T, s=9, c=colours, edgecolors="none")
+        for name, (outline, colour) in outlines.items():
+            arena = name == "landing arena"
+            ax.plot(*outline.T, color=colour, lw=1.0 if arena else 1.5, ls="--" if arena else "-")
+        ax.scatter(*shot["position"].T, s=9, c=MODE_RGB[shot["mode"]], edgecolors="none")
         ax.set_title(f"{title}, t = {shot['time_s']:.0f} s", fontsize=10)
     if image is not None:
         fig.colorbar(image, ax=axes, label="temperature [K]", shrink=0.8)

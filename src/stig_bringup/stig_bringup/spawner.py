@@ -38,7 +38,7 @@ from stig_interfaces_py.graph_lock import LOCK_FD_VARIABLE, DomainBusy, domain_i
 from stig_interfaces_py.process import CPUS_VARIABLE, peak_rss_mb
 from stig_interfaces_py.readiness import parse_drone_range
 from stig_interfaces_py.topics import CLOCK
-from stig_mission.results import load_snapshots
+from stig_mission.results import load_snapshots, load_timeline
 from stig_signal_world.world import SignalWorld
 
 PROG = "spawn_swarm.py"
@@ -518,7 +518,7 @@ def run_inprocess_engine(config: dict, output: Path, received: list) -> dict:
             on_progress,
             stop_requested=lambda: bool(received),
             trajectory=output / TRAJECTORY,
-            picture=output / MISSION_PICTURE,
+            record=output / SNAPSHOTS,
         )
     finally:
         progress.close()
@@ -681,8 +681,10 @@ def main(argv=None) -> int:
     results["interrupted"] = bool(received) or summary.get("interrupted", False)
     path = output / "results.json"
     write_results(path, results)
+    timeline = None
     if (output / SNAPSHOTS).exists():
         plot_mission(config, load_snapshots(output / SNAPSHOTS), results, output / MISSION_PICTURE)
+        timeline = load_timeline(output / SNAPSHOTS)
         (output / SNAPSHOTS).unlink()
     if (output / TRAJECTORY).exists():
         trajectory = np.load(output / TRAJECTORY)
@@ -690,7 +692,9 @@ def main(argv=None) -> int:
         shutil.rmtree(
             output / RECORDING, ignore_errors=True
         )  # a re-run into the same folder replaces it
-        write_recording(output / RECORDING, trajectory, config["freq"])
+        write_recording(
+            output / RECORDING, config, trajectory, timeline, completed=results["completed"]
+        )
     print_summary(results, path)
     if received:
         return 128 + received[0]

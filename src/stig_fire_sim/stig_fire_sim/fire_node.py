@@ -62,6 +62,7 @@ from stig_interfaces_py import qos, topics
 from stig_interfaces_py.config import max_ticks
 from stig_interfaces_py.conversions import (
     ImageCodec,
+    fire_status_texts,
     nanoseconds_tick,
     read_drops,
     read_phase,
@@ -198,21 +199,13 @@ class FireNode(Node):
         return self.done
 
     def publish_status(self) -> None:
-        model = self.model
-        x, y, hottest_k = model.hottest()
-        extinguished = model.is_extinguished()
+        values = self.model.status()
+        burning = not values["extinguished"]
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK,
             name="fire",
-            message="extinguished" if extinguished else "burning",
+            message="burning" if burning else "extinguished",
             hardware_id="stig_fire_sim",
         )
-        status.values = [
-            KeyValue(key="burning_area_m2", value=f"{model.burning_area():.2f}"),
-            KeyValue(key="fuel_left", value=f"{model.fuel_left():.6f}"),
-            KeyValue(key="hottest_x", value=f"{x:.2f}"),
-            KeyValue(key="hottest_y", value=f"{y:.2f}"),
-            KeyValue(key="hottest_k", value=f"{hottest_k:.2f}"),
-            KeyValue(key="extinguished", value="true" if extinguished else "false"),
-        ]
+        status.values = [KeyValue(key=k, value=v) for k, v in fire_status_texts(values)]
         self._status_pub.publish(status)

@@ -33,7 +33,8 @@ API
     (scalars or arrays of drops).
     ``temperature_at(x, y)`` samples the field (bilinear between cell centres).
     ``burning_area()`` m^2, ``fuel_left()`` fraction of the domain's full fuel
-    load, ``hottest()`` -> (x, y, T), ``is_extinguished()``.
+    load, ``hottest()`` -> (x, y, T), ``is_extinguished()``, and all of them as
+    ``status()``.
 
 Grid orientation
 ----------------
@@ -457,6 +458,19 @@ class FireModel:
     def is_extinguished(self) -> bool:
         """True when no cell is burning (hot cells without fuel may still re-ignite neighbours)."""
         return not self._burning_cells().any()
+
+    def status(self) -> dict[str, float]:
+        """What /fire/status reports: burning_area_m2, fuel_left, hottest_x,
+        hottest_y, hottest_k, and extinguished (1.0 or 0.0)."""
+        x, y, hottest_k = self.hottest()
+        return {
+            "burning_area_m2": self.burning_area(),
+            "fuel_left": self.fuel_left(),
+            "hottest_x": x,
+            "hottest_y": y,
+            "hottest_k": hottest_k,
+            "extinguished": float(self.is_extinguished()),
+        }
 
 
 def fire_results(model: FireModel) -> dict:

@@ -466,5 +466,21 @@ def read_phase(msg: DiagnosticArray) -> tuple[int, str, bool] | None:
     return stamp_nanoseconds(msg.header.stamp), msg.status[0].message, values["finished"] == "true"
 
 
+# /fire/status's values (FireModel.status) as the fire node writes them.
+_FIRE_STATUS_FORMATS = {
+    "burning_area_m2": ".2f",
+    "fuel_left": ".6f",
+    "hottest_x": ".2f",
+    "hottest_y": ".2f",
+    "hottest_k": ".2f",
+}
+
+
+def fire_status_texts(values: dict[str, float]) -> list[tuple[str, str]]:
+    """(key, text) pairs of /fire/status from FireModel.status values."""
+    texts = [(k, format(values[k], f)) for k, f in _FIRE_STATUS_FORMATS.items()]
+    return [*texts, ("extinguished", "true" if values["extinguished"] else "false")]
+
+
 def status_values(msg: DiagnosticStatus) -> dict[str, str]:
     return {kv.key: kv.value for kv in msg.values}

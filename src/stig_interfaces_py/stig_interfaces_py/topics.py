@@ -20,6 +20,11 @@ DRONE_POSES = "/drone_poses"
 DRONE_REPORTS = "/drone_reports"
 # Each lockstep participant says here that its endpoints have matched (the start-up handshake).
 LOCKSTEP_READY = "/lockstep/ready"
+# For viewers (the recording, the live view, RViz), outside the lockstep.
+TF_STATIC = "/tf_static"
+SWARM_POSES = "/swarm/poses"
+SWARM_MARKERS = "/swarm/markers"
+FIRE_GRID = "/fire/grid"
 
 # Relative to a drone's namespace.
 SIGNAL = "signal"

@@ -34,7 +34,7 @@ import sys
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Image, PointCloud2
@@ -47,8 +47,10 @@ from stig_interfaces_py.conversions import (
     command_message,
     decode_temperature,
     drops_message,
+    nanoseconds_tick,
     phase_message,
     read_reports,
+    status_values,
     tick_stamp,
 )
 from stig_interfaces_py.layout import FieldGrid, initial_layout
@@ -56,7 +58,7 @@ from stig_interfaces_py.lockstep import AskRound, LockstepSettings
 from stig_interfaces_py.process import declare_run_parameters, run_node_process
 from stig_interfaces_py.readiness import Roster
 from stig_interfaces_py.records import COMMAND, NO_SWARM_BEST, REPORT, DroneReports, report_problem
-from stig_mission.results import MissionRecord, mission_results
+from stig_mission.results import MissionRecord, Timeline, mission_results
 from stig_mission.supervisor import Supervisor, swarm_best_of
 
 WATCHDOG_PERIOD_S = 0.05
@@ -87,7 +89,8 @@ class SupervisorNode(Node):
         self._field_raw = None  # the newest field as it came, decoded only for a snapshot
         self._field_codec = ImageCodec(*grid.shape)
         self._ambient_field = np.full(grid.shape, grid.ambient_k)
-        self.record = MissionRecord(config["domain_size"], initial_layout(config)[0])
+        self._fire_status = dict.fromkeys(Timeline.FIRE_STATUS_KEYS, float("nan"))
+        self.record = MissionRecord(config["domain_size"], initial_layout(config)[0], self.freq)
         self._command = None  # the current tick's command, kept for asking again
         self._drops = None  # the last drops message, kept for asking again
         self._created = time.monotonic()
@@ -102,6 +105,9 @@ class SupervisorNode(Node):
         self._phase_pub = self.create_publisher(DiagnosticArray, topics.MISSION_PHASE, qos.PHASE)
         self.create_subscription(
             Image, topics.FIRE_TEMPERATURE, self._on_field, qos.FIELD, raw=True
+        )
+        self.create_subscription(
+            DiagnosticStatus, topics.FIRE_STATUS, self._on_fire_status, qos.METRICS
         )
         self.create_timer(
             WATCHDOG_PERIOD_S, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME)
@@ -189,7 +195,7 @@ class SupervisorNode(Node):
         self.reports = DroneReports.of_rows(rows)
         self.core.update(time_s, self.reports)
         self._swarm_best = swarm_best_of(self.reports, self.core.lost)
-        self.record.add(time_s, self.core, self.reports, self._field)
+        self.record.add(time_s, self.core, self.reports, self._fire)
         self.tick = k + 1
         self._publish_phase(self.tick)
         if self.core.finished or self.tick >= self.last_tick:
@@ -228,14 +234,25 @@ class SupervisorNode(Node):
     def _on_field(self, raw: bytes) -> None:
         self._field_raw = raw
 
-    def _field(self) -> np.ndarray:
-        """The newest valid fire field (an ambient one before any came)."""
+    def _on_fire_status(self, msg: DiagnosticStatus) -> None:
+        texts = status_values(msg)
+        self._fire_status = {
+            k: float(texts[k] == "true") if k == "extinguished" else float(texts[k])
+            for k in Timeline.FIRE_STATUS_KEYS
+        }
+
+    def _fire(self) -> tuple[int, np.ndarray, dict]:
+        """The newest valid fire field (an ambient one at tick 0 before any
+        came) with its tick, and the newest fire status: outside the
+        lockstep, they may be a few ticks older than the tick just completed."""
         decoded = (
             None
             if self._field_raw is None
             else decode_temperature(self._field_raw, self._field_codec)
         )
-        return self._ambient_field if decoded is None else decoded[1]
+        if decoded is None:
+            return 0, self._ambient_field, self._fire_status
+        return nanoseconds_tick(decoded[0], self.freq), decoded[1], self._fire_status
 
     def _on_watchdog(self) -> None:
         if self.done:
