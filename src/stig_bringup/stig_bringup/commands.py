@@ -34,6 +34,10 @@ def reproduce_table1() -> int:
     return _run("stig_bringup.table1", "reproduce_table1")
 
 
+def beyond_paper() -> int:
+    return _run("stig_bringup.beyond", "beyond_paper")
+
+
 def benchmark() -> int:
     return _run("stig_bringup.benchmark", "benchmark")
 

@@ -1,0 +1,61 @@
+"""The studies beyond the paper (scripts/beyond_paper.py): their points, their
+summaries and the files they write; a bad command line exits 2."""
+
+import csv
+
+import pytest
+
+from scripts_run import run_script
+from stig_bringup.beyond import STUDIES, Point, markdown, plot, run_point, summarise, write_csv
+
+
+def test_the_noise_study_covers_0_to_6_db_at_three_ratios_for_both_receivers():
+    points = STUDIES["noise"]
+    assert {p.noise_db for p in points} == {0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0}
+    assert {p.f_over_v for p in points} == {2.0, 3.0, 6.0}
+    assert {p.hears_itself for p in points} == {True, False}
+    assert len(set(points)) == len(points) == 7 * 3 * 2
+
+
+def test_the_spacing_study_sweeps_the_noise_for_three_stencil_spacings():
+    points = STUDIES["spacing"]
+    assert {p.stencil_dx for p in points} == {0.1, 0.3, 1.0}
+    assert {(p.f_over_v, p.hears_itself) for p in points} == {(3.0, False)}
+    assert Point(3.0, stencil_dx=0.3).overrides(10, 1)["swarm"] == {"stencil_dx": 0.3}
+
+
+def test_the_acceleration_study_ends_with_the_papers_kinematic_drones():
+    points = STUDIES["acceleration"]
+    assert [p.max_acceleration for p in points if p.f_over_v == 3.0][-1] is None
+    assert Point(3.0).overrides(10, 1)["dynamics"] == {"model": "kinematic"}
+
+
+def test_a_point_is_seeded_runs_of_the_crossing(tmp_path):
+    point = Point(3.0, noise_db=1.0, hears_itself=False)
+    runs = [run_point(point, 8, seed) for seed in (0, 1)]
+    assert run_point(point, 8, 0) == runs[0]  # deterministic in the seed
+    assert runs[0] != runs[1]
+    row = summarise(point, runs)
+    assert row["runs"] == 2 and row["C_over_T_low"] <= row["C_over_T"] <= row["C_over_T_high"]
+    assert row["C_over_T"] == pytest.approx(sum(r["C"] / r["T"] for r in runs) / 2)
+    rows = [row, summarise(Point(3.0, noise_db=0.0, hears_itself=True), runs)]
+    write_csv(rows, tmp_path / "noise.csv")
+    with (tmp_path / "noise.csv").open() as f:
+        assert [r["noise_db"] for r in csv.DictReader(f)] == ["1.0", "0.0"]
+    text = markdown("noise", rows, 8, 2)
+    assert "| filters itself out | 3 | 0.1 | 1.0 |" in text and "hears itself (paper)" in text
+    plot("noise", rows, tmp_path / "noise.png")
+    assert (tmp_path / "noise.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "args, named",
+    [
+        (["noise", "--seeds", "0"], "--seeds and --jobs must be at least 1"),
+        (["noise", "--drones", "0"], "parameter 'drones' must be > 0"),
+        (["vibration"], "invalid choice: 'vibration'"),
+    ],
+)
+def test_bad_study_arguments_exit_2_with_a_message(tmp_path, args, named):
+    done = run_script("beyond_paper.py", *args, cwd=tmp_path, domain=92)
+    assert done.returncode == 2 and named in done.stderr and "Traceback" not in done.stderr
