@@ -133,7 +133,8 @@ class Axes:
     """How a study is read: its x, its lines and its panels (row keys)."""
 
     title: str
-    x: str
+    x: str  # the row key on the x axis
+    column: str  # its column heading in the Markdown table
     x_label: str
     lines: str
     panels: str | None = None
@@ -143,19 +144,22 @@ AXES = {
     "noise": Axes(
         "reading noise",
         "noise_db",
+        "noise (dB)",
         "shadowing noise on each reading (dB)",
         "f_over_v",
         "hears_itself",
     ),
     "spacing": Axes(
-        "reading noise, for three stencil spacings (f/v = 3, receiver filters itself out)",
+        "reading noise, three stencil spacings (f/v = 3, own signal filtered out)",
         "noise_db",
+        "noise (dB)",
         "shadowing noise on each reading (dB)",
         "stencil_dx_m",
     ),
     "acceleration": Axes(
         "maximum acceleration (point-mass drones, time constant 0.1 s)",
         "max_acceleration_m_s2",
+        "a_max (m/s2)",
         "maximum acceleration (m/s2); rightmost: kinematic (the paper's)",
         "f_over_v",
     ),
@@ -172,7 +176,7 @@ def markdown(study: str, rows: list[dict], drones: int, seeds: int) -> str:
         f"95% t-intervals; a run still flying at {MAX_SIM_TIME_S:g} s counts up to then. "
         f"Command: `python scripts/beyond_paper.py {study} --seeds {seeds} --drones {drones}`.",
         "",
-        f"| receiver | f/v (1/m) | dx (m) | {axes.x} | C/T (1/s) | 95% interval | C | T (s) "
+        f"| receiver | f/v (1/m) | dx (m) | {axes.column} | C/T (1/s) | 95% interval | C | T (s) "
         "| landed |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
@@ -194,7 +198,7 @@ def _x(value) -> float:
 def plot(study: str, rows: list[dict], path: Path) -> None:
     axes_of = AXES[study]
     panels = sorted({r[axes_of.panels] for r in rows}, reverse=True) if axes_of.panels else [None]
-    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 4.2), dpi=110)
+    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels) + 1.5, 4.2), dpi=110)
     for ax, panel in zip(np.atleast_1d(axes), panels, strict=True):
         in_panel = [r for r in rows if panel is None or r[axes_of.panels] == panel]
         for line in sorted({r[axes_of.lines] for r in in_panel}):
@@ -207,7 +211,14 @@ def plot(study: str, rows: list[dict], path: Path) -> None:
             ax.errorbar(x, y, yerr=[low, high], marker="o", capsize=3, label=label)
             for xi, yi, r in zip(x, y, mine, strict=True):
                 if r["landed_fraction"] < 1.0:
-                    ax.annotate(f"{r['landed_fraction']:.0%}", (xi, yi), fontsize=6)
+                    ax.annotate(
+                        f"{r['landed_fraction']:.0%}",
+                        (xi, yi),
+                        xytext=(3, 4),
+                        textcoords="offset points",
+                        fontsize=6,
+                        color=ax.lines[-1].get_color(),
+                    )
         ax.set_yscale("symlog", linthresh=1.0)
         if axes_of.x == "max_acceleration_m_s2":
             ax.set_xscale("log")
