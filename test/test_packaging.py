@@ -50,6 +50,9 @@ CORES = (
 )
 # What the bringup extra adds, and what no node process may import.
 BRINGUP_ONLY = {"matplotlib", "tqdm", "rosbags", "pyrvo", "scipy", "statsmodels"}
+# The recording's reader, the animation and the live view (distribution and module names).
+BRINGUP_ONLY |= {"mcap", "mcap-ros2-support", "mcap_ros2", "pillow", "PIL"}
+BRINGUP_ONLY |= {"foxglove-sdk", "foxglove"}
 
 
 def modules() -> dict[str, Path]:

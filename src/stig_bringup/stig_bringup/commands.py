@@ -7,7 +7,18 @@ import importlib
 import sys
 
 # The bringup extra's modules (pyproject.toml [project.optional-dependencies] bringup).
-BRINGUP_MODULES = {"matplotlib", "tqdm", "rosbags", "pyrvo", "scipy", "statsmodels"}
+BRINGUP_MODULES = {
+    "matplotlib",
+    "tqdm",
+    "rosbags",
+    "pyrvo",
+    "scipy",
+    "statsmodels",
+    "mcap",
+    "mcap_ros2",
+    "PIL",
+    "foxglove",
+}
 
 
 def _run(module: str, command: str) -> int:
@@ -44,3 +55,7 @@ def benchmark() -> int:
 
 def render_fire() -> int:
     return _run("stig_bringup.render_fire", "render_fire")
+
+
+def replay() -> int:
+    return _run("stig_bringup.animation", "replay")

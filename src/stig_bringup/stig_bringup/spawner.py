@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from stig_bringup.animation import ANIMATION, write_animation
 from stig_bringup.deployment import child_environment, cpu_split, default_processes, host_ranges
 from stig_bringup.inprocess import run_inprocess
 from stig_bringup.plots import plot_mission, plot_trajectories
@@ -97,6 +98,12 @@ def parse_args(argv):
     p.add_argument("--seed", type=int, help="seed of the start jitter and of a stochastic U")
     p.add_argument(
         "--real-time", action="store_true", help="pace the clock to wall time, for watching live"
+    )
+    p.add_argument(
+        "--animation",
+        action="store_true",
+        help=f"also draw the run from its recording into {ANIMATION} (the default mission: "
+        "about 25 s more; scripts/replay.py does it later)",
     )
     return p.parse_args(argv)
 
@@ -584,6 +591,8 @@ def print_summary(results: dict, path: Path) -> None:
             f"{results['recharges']} recharges"
         )
     pictures = "trajectories.png and mission.png" if "phases" in results else "trajectories.png"
+    if (path.parent / ANIMATION).exists():
+        pictures += f", {ANIMATION}"
     print(f"  results: {path} (and {pictures}, recording/ for ros2 bag and Foxglove, beside it)")
 
 
@@ -695,6 +704,9 @@ def main(argv=None) -> int:
         write_recording(
             output / RECORDING, config, trajectory, timeline, completed=results["completed"]
         )
+        (output / ANIMATION).unlink(missing_ok=True)
+        if args.animation:
+            write_animation(output / RECORDING, output / ANIMATION, progress=sys.stderr.isatty())
     print_summary(results, path)
     if received:
         return 128 + received[0]
