@@ -14,6 +14,7 @@ import os
 import queue
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -26,6 +27,7 @@ from tqdm import tqdm
 from stig_bringup.animation import ANIMATION, write_animation
 from stig_bringup.deployment import child_environment, cpu_split, default_processes, host_ranges
 from stig_bringup.inprocess import run_inprocess
+from stig_bringup.live_view import FOXGLOVE_PORT
 from stig_bringup.plots import plot_mission, plot_trajectories
 from stig_bringup.rosbag import write_recording
 from stig_bringup.scenario import load_scenario
@@ -100,12 +102,37 @@ def parse_args(argv):
         "--real-time", action="store_true", help="pace the clock to wall time, for watching live"
     )
     p.add_argument(
+        "--foxglove",
+        nargs="?",
+        type=int,
+        const=FOXGLOVE_PORT,
+        metavar="PORT",
+        help=f"serve the run live over the Foxglove WebSocket protocol (default port "
+        f"{FOXGLOVE_PORT}), and its markers on ROS topics for RViz (--engine ros)",
+    )
+    p.add_argument(
+        "--foxglove-host",
+        default="127.0.0.1",
+        help="the address the live view binds (default 127.0.0.1: this machine only)",
+    )
+    p.add_argument(
         "--animation",
         action="store_true",
         help=f"also draw the run from its recording into {ANIMATION} (the default mission: "
         "about 25 s more; scripts/replay.py does it later)",
     )
     return p.parse_args(argv)
+
+
+def port_problem(host: str, port: int) -> str | None:
+    """Why the live view could not listen on host:port, or None."""
+    if not 1 <= port <= 65535:
+        return "a port is between 1 and 65535"
+    try:
+        with socket.create_server((host, port)):
+            return None
+    except OSError as err:
+        return f"cannot listen on {host}:{port}: {err.strerror or err}"
 
 
 def fail(message: str) -> int:
@@ -274,6 +301,7 @@ class RosRun:
         domain_lock,
         received: list,
         remote: range = range(0),
+        foxglove: tuple[str, int] | None = None,
     ):
         self.config = config
         self.received = received
@@ -328,7 +356,19 @@ class RosRun:
             start(f"host_{k}", "stig_swarm_drone.host", "--drones", f"{ids.start}-{ids.stop - 1}")
             for k, ids in enumerate(host_ranges(config["drones"], processes, remote))
         ]
-        self.children = [*self.reporting, *self.hosts]
+        # The live view listens to the graph; it is stopped with the hosts and reports nothing.
+        self.viewers = (
+            []
+            if foxglove is None
+            else [
+                start(
+                    "live_view",
+                    "stig_bringup.live_view",
+                    *("--host", foxglove[0], "--port", str(foxglove[1])),
+                )
+            ]
+        )
+        self.children = [*self.reporting, *self.hosts, *self.viewers]
         self._ended = set()
 
     def follow(self) -> None:
@@ -409,7 +449,7 @@ class RosRun:
                 )
 
     def stop(self) -> None:
-        for child in [*self.hosts, *self.reporting]:
+        for child in [*self.viewers, *self.hosts, *self.reporting]:
             child.stop()
         self._drain()  # what the children printed as they stopped (the hosts' peak memory)
 
@@ -457,6 +497,8 @@ class RosRun:
             child.name: (child.result or {}).get("peak_rss_mb") for child in self.reporting
         }
         result["peak_rss_mb"]["hosts"] = [(h.result or {}).get("peak_rss_mb") for h in self.hosts]
+        for viewer in self.viewers:
+            result["peak_rss_mb"][viewer.name] = (viewer.result or {}).get("peak_rss_mb")
         for child in self.reporting[1:]:
             part = dict(child.result or {})
             result["interrupted"] = result["interrupted"] or part.pop("interrupted", True)
@@ -481,6 +523,15 @@ def run_ros(config: dict, args, output: Path, domain_lock, received: list) -> di
             file=sys.stderr,
             flush=True,
         )
+    foxglove = None if args.foxglove is None else (args.foxglove_host, args.foxglove)
+    if foxglove is not None:
+        print(
+            f"{PROG}: live view at ws://{foxglove[0]}:{foxglove[1]} (Foxglove: open a connection, "
+            "Foxglove WebSocket; layout docs/foxglove/stig_swarm_layout.json); RViz: "
+            "docs/rviz/stig_swarm.rviz",
+            file=sys.stderr,
+            flush=True,
+        )
     run = RosRun(
         config,
         output / "scenario.yaml",
@@ -490,6 +541,7 @@ def run_ros(config: dict, args, output: Path, domain_lock, received: list) -> di
         domain_lock,
         received,
         remote,
+        foxglove,
     )
     try:
         run.follow()
@@ -633,6 +685,12 @@ def main(argv=None) -> int:
                 f"--remote-drones {args.remote_drones.start}-{args.remote_drones.stop - 1} needs "
                 f"--engine ros and drones among the scenario's {config['drones']}"
             )
+    if args.foxglove is not None:
+        if args.engine != "ros":
+            return fail("--foxglove serves the graph's topics: it needs --engine ros")
+        problem = port_problem(args.foxglove_host, args.foxglove)
+        if problem:
+            return fail(f"--foxglove {args.foxglove}: {problem}")
     local = config["drones"] - len(args.remote_drones or ())
     if args.processes is not None and not 1 <= args.processes <= max(1, local):
         return fail(

@@ -61,7 +61,7 @@ TYPES = {
     topics.FIRE_STATUS: "diagnostic_msgs/msg/DiagnosticStatus",
     topics.FIRE_GRID: "nav_msgs/msg/OccupancyGrid",
 }
-# Streams a crossing has (no mission, no fire).
+# The streams of a crossing's live view (no mission, no fire).
 CROSSING_TOPICS = (topics.CLOCK, topics.TF_STATIC, topics.SWARM_POSES, topics.SWARM_MARKERS)
 GRID_TOP = 98  # the costmap scheme's hottest ordinary value
 DRONE_SIZE_M = 1.0  # drawn size: twice the collision distance, visible on a 100 m domain
@@ -77,7 +77,7 @@ _F64, _F32, _STAMP = struct.Struct("<d"), struct.Struct("<f"), struct.Struct("<i
 def message_definition(msgtype: str) -> str:
     """The ros2msg definition of a type with its dependencies (what an MCAP
     schema and a Foxglove channel of encoding ros2msg carry)."""
-    return _STORE.generate_msgdef(msgtype)[0]
+    return _STORE.generate_msgdef(msgtype, ros_version=2)[0]
 
 
 def _time(nanoseconds: int):
