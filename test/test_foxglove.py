@@ -191,3 +191,25 @@ def test_a_live_view_that_cannot_run_is_refused_before_anything_starts(
     assert proc.returncode == 2
     [line] = stderr.splitlines()
     assert line.startswith("spawn_swarm.py: error: --") and named in line
+
+
+def test_a_live_view_that_dies_leaves_the_run_going(reaped, tmp_path):
+    port = free_port()
+    proc = spawn(
+        reaped,
+        tmp_path / "run",
+        *("-n", "4", "--max-sim-time", "30", "--processes", "1", "--foxglove", str(port)),
+    )
+    with connected(proc, port):  # its server listens: the view is up
+        pass
+    [viewer] = [
+        pid
+        for pid in map(int, Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split())
+        if b"stig_bringup.live_view" in Path(f"/proc/{pid}/cmdline").read_bytes()
+    ]
+    os.kill(viewer, signal.SIGKILL)
+    _, stderr = proc.communicate(timeout=BOUND_S)
+    assert proc.returncode == 0, stderr
+    assert f"the live view exited with status -{signal.SIGKILL}" in stderr
+    results = json.loads((tmp_path / "run" / "results.json").read_text())
+    assert results["completed"] or results["sim_time_s"] == 30.0

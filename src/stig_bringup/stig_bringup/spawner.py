@@ -400,6 +400,12 @@ class RosRun:
                             "before reporting a "
                             f"result; see {child.log}"
                         )
+                    if child in self.viewers and not self.received:
+                        tqdm.write(
+                            f"{PROG}: the live view exited with status {child.proc.wait()}; the "
+                            f"run goes on without it (see {child.log})",
+                            file=sys.stderr,
+                        )
                 elif line:
                     message = json.loads(line)
                     if "progress" in message:
