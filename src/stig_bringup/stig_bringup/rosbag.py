@@ -95,18 +95,14 @@ def write_recording(
             for topic in names
         }
 
-        def write(topic: str, tick_or_ns: int, data: bytes, nanoseconds: bool = False) -> None:
-            stamp = tick_or_ns if nanoseconds else tick_nanoseconds(tick_or_ns, freq)
-            writer.write(connections[topic], stamp, data)
+        def write(topic: str, nanoseconds: int, data: bytes) -> None:
+            writer.write(connections[topic], nanoseconds, data)
 
         every = sample_every(freq)
         if timeline is None:
             for tick in range(0, len(trajectory), every):
-                write(
-                    topics.SWARM_POSES,
-                    tick,
-                    streams.poses(tick_nanoseconds(tick, freq), trajectory[tick]),
-                )
+                ns = tick_nanoseconds(tick, freq)
+                write(topics.SWARM_POSES, ns, streams.poses(ns, trajectory[tick]))
             return
         write(topics.TF_STATIC, 0, streams.tf_static())
         _write_mission(write, streams, config, trajectory, timeline, completed)
@@ -142,12 +138,12 @@ def _write_mission(write, streams, config, trajectory, timeline, completed) -> N
         ns = tick_nanoseconds(tick, freq)
         last = tick == ticks
         if tick in samples:
-            write(topics.CLOCK, tick, streams.clock(ns))
-            write(topics.SWARM_POSES, tick, streams.poses(ns, trajectory[tick]))
+            write(topics.CLOCK, ns, streams.clock(ns))
+            write(topics.SWARM_POSES, ns, streams.poses(ns, trajectory[tick]))
             flying = airborne[tick] & ~lost[tick]
             write(
                 topics.WORLD_METRICS,
-                tick,
+                ns,
                 streams.metrics(
                     tick,
                     int(collisions[tick]),
@@ -158,11 +154,11 @@ def _write_mission(write, streams, config, trajectory, timeline, completed) -> N
             )
         write(
             topics.MISSION_PHASE,
-            tick,
+            ns,
             streams.phase(
                 ns,
                 Phase(phase[tick]).name.lower(),
-                phase_start[tick] / freq,
+                phase_start[tick] * (1.0 / freq),  # the supervisor's arithmetic, to the bit
                 last and completed,
             ),
         )
@@ -170,7 +166,7 @@ def _write_mission(write, streams, config, trajectory, timeline, completed) -> N
             k = states[tick]
             write(
                 topics.SWARM_MARKERS,
-                tick,
+                ns,
                 streams.markers.serialize(
                     ns,
                     trajectory[tick],
@@ -184,9 +180,7 @@ def _write_mission(write, streams, config, trajectory, timeline, completed) -> N
         if tick in fires:
             k = fires[tick]
             field_ns = tick_nanoseconds(int(timeline["field_tick"][k]), freq)
-            write(
-                topics.FIRE_GRID, field_ns, streams.fire_grid(field_ns, timeline["field"][k]), True
-            )
+            write(topics.FIRE_GRID, field_ns, streams.fire_grid(field_ns, timeline["field"][k]))
             status = dict(zip(Timeline.FIRE_STATUS_KEYS, timeline["fire_status"][k].tolist()))
             if not np.isnan(status["burning_area_m2"]):  # no status had come yet
-                write(topics.FIRE_STATUS, tick, streams.fire_status(status))
+                write(topics.FIRE_STATUS, ns, streams.fire_status(status))
