@@ -40,6 +40,7 @@ sentinels' offsets (14 ms a message through rosbags for 100 drones, about
 0.2 ms this way).
 """
 
+import functools
 import struct
 
 import numpy as np
@@ -134,13 +135,17 @@ def _marker(ns: str, marker_id: int, kind: int, nanoseconds: int, **fields):
 
 
 def _offsets(data: bytes, sentinels: list[bytes]) -> list[int]:
-    """Where each sentinel's bytes are in `data`; each must occur exactly once."""
-    found = []
+    """Where each sentinel's bytes are in `data`, given in the order they
+    are serialized: each is searched from the end of the one before, so
+    the search reads `data` once (a template of 3000 drones is 1.6 MB).
+    Sentinels are values no other field of a template holds."""
+    found, start = [], 0
     for sentinel in sentinels:
-        at = data.find(sentinel)
-        if at < 0 or data.find(sentinel, at + 1) >= 0:
-            raise RuntimeError("a marker template's sentinel is missing or not unique")
+        at = data.find(sentinel, start)
+        if at < 0:
+            raise RuntimeError("a message template's sentinel is missing or out of order")
         found.append(at)
+        start = at + len(sentinel)
     return found
 
 
@@ -302,7 +307,6 @@ class Streams:
     def __init__(self, config: dict):
         self.config = config
         self.freq = config["freq"]
-        self.markers = SwarmMarkers(config["drones"], config)
         self._poses_template, self._poses_stamp_at, self._poses_xy_at = self._poses(
             config["drones"]
         )
@@ -310,6 +314,11 @@ class Streams:
             self.low_k, self.high_k = temperature_scale(config)
             self._grid_template, self._grid_stamp_at = self._grid(config)
             self._grid_cells = FieldGrid.from_config(config).shape
+
+    @functools.cached_property
+    def markers(self) -> SwarmMarkers:
+        """Made when first asked for: a crossing's recording has no markers."""
+        return SwarmMarkers(self.config["drones"], self.config)
 
     def _serialize(self, topic: str, msg) -> bytes:
         return bytes(_STORE.serialize_cdr(msg, TYPES[topic]))
