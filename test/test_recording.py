@@ -212,3 +212,19 @@ def test_the_foxglove_layout_shows_recorded_streams():
         return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
 
     assert sorted(leaves(layout["layout"])) == sorted(panels)
+
+
+def test_a_mission_stopped_before_its_first_tick_ended_still_leaves_a_recording(tmp_path):
+    # Ctrl-C between the supervisor's start and the first tick's end: snapshots, no timeline.
+    from stig_bringup.rosbag import write_recording
+    from stig_interfaces_py.layout import initial_layout
+    from stig_mission.results import MissionRecord, load_timeline
+
+    config = load_config("firefighting", {"drones": DRONES})
+    start = initial_layout(config)[0]
+    MissionRecord(config["domain_size"], start, config["freq"]).save(tmp_path / "record.npz")
+    timeline = load_timeline(tmp_path / "record.npz")
+    assert len(timeline["phase"]) == 0
+    write_recording(tmp_path / "run" / "recording", config, start[None], timeline)
+    streams = read_recording(tmp_path / "run")
+    assert len(streams["/swarm/poses"]) == 1 and len(streams["/swarm/poses"][0][2].poses) == DRONES

@@ -109,8 +109,10 @@ def write_recording(
 
 
 def _unpacked(bits: np.ndarray, drones: int) -> np.ndarray:
-    """Per-tick drone flags (ticks, N) from Timeline's packed rows."""
-    return np.unpackbits(bits, axis=1, count=drones).astype(bool)
+    """Per-tick drone flags (ticks, N) from Timeline's packed rows (none
+    if the run was stopped before its first tick ended)."""
+    rows = bits.reshape(len(bits), -(-drones // 8))
+    return np.unpackbits(rows, axis=1, count=drones).astype(bool)
 
 
 def _write_mission(write, streams, config, trajectory, timeline, completed) -> None:
