@@ -39,7 +39,7 @@ from stig_interfaces_py.conversions import (
 )
 from stig_interfaces_py.lockstep import AskRound, LockstepSettings
 from stig_interfaces_py.readiness import Roster
-from stig_signal_world.field import sample_stencil
+from stig_signal_world.field_kernel import load_kernel
 from stig_signal_world.world import SignalWorld
 
 PUBLISH_CHUNKS = 4
@@ -78,10 +78,8 @@ class WorldNode(Node):
         self._altitude = config["swarm"]["altitude"]
         self._next_position = self.world.position.copy()
         self._next_airborne = self.world.airborne.copy()
-        # The field kernel loads from numba's cache on its first call (0.5 s,
-        # a few s if it compiles): now, not inside tick 0, where the
-        # supervisor would wait for it and ask again.
-        sample_stencil(self.world.position[:1], self.world.position[:1], 0.1, 0.1)
+        # Not inside the first tick with flyers, where the supervisor would wait and ask again.
+        load_kernel()
         self._started_wall = time.monotonic()
         self._loop_started = None
         self._signals = [b""] * n  # the serialized signal of the current tick, kept for re-sends
