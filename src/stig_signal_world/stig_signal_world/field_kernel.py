@@ -51,6 +51,13 @@ def summation_tree(count: int) -> np.ndarray:
     return np.array(steps, dtype=np.int64).reshape(-1, 2)
 
 
+@njit(inline="always", error_model="numpy")
+def _term(dx, dy, r_ref2, half_exponent):
+    """One emitter's field at one point: (r_ref^2 / max(d^2, r_ref^2))^(n / 2)."""
+    value = r_ref2 / max(dx * dx + dy * dy, r_ref2)
+    return value if half_exponent == 1.0 else value**half_exponent
+
+
 @njit(cache=True, error_model="numpy", nogil=True, boundscheck=False)
 def _stencil_sums(column_x, row_y, emitter_x, emitter_y, r_ref2, half_exponent, tree, out):
     n = column_x.shape[0]
@@ -87,11 +94,7 @@ def _stencil_sums(column_x, row_y, emitter_x, emitter_y, r_ref2, half_exponent, 
                                 ey = emitter_y[k + j]
                                 lane = partial[j]
                                 for i in range(b):
-                                    dx = px[i] - ex
-                                    dy = py[i] - ey
-                                    value = r_ref2 / max(dx * dx + dy * dy, r_ref2)
-                                    if half_exponent != 1.0:
-                                        value = value**half_exponent
+                                    value = _term(px[i] - ex, py[i] - ey, r_ref2, half_exponent)
                                     lane[i] = value if k == start else lane[i] + value
                         for i in range(b):
                             block[i] = (
@@ -101,12 +104,7 @@ def _stencil_sums(column_x, row_y, emitter_x, emitter_y, r_ref2, half_exponent, 
                         ex = emitter_x[k]
                         ey = emitter_y[k]
                         for i in range(b):
-                            dx = px[i] - ex
-                            dy = py[i] - ey
-                            value = r_ref2 / max(dx * dx + dy * dy, r_ref2)
-                            if half_exponent != 1.0:
-                                value = value**half_exponent
-                            block[i] += value
+                            block[i] += _term(px[i] - ex, py[i] - ey, r_ref2, half_exponent)
                     top += 1
                 for i in range(b):
                     # numpy's reduction adds the tree's sum to its identity, 0.0.
