@@ -220,10 +220,13 @@ def add_arguments(parser) -> None:
 
 
 def run(process, args, config) -> dict:
+    # Every channel exists before a client can connect: a client that came
+    # while they were being made was told of the newest before the server
+    # could take its subscription ("unknown channel"), and waited forever.
+    node = process.add(LiveView(config))
     server = foxglove.start_server(name="stig-swarm", host=args.host, port=args.port)
     started = time.monotonic()
     try:
-        node = process.add(LiveView(config))
         process.spin()
     finally:
         server.stop()
