@@ -42,7 +42,7 @@ def test_the_default_receiver_reads_the_field_bit_for_bit():
     assert np.array_equal(Delay(0, 50)(field, np.arange(50), np.ones(50, bool), 7), field)
 
 
-def test_a_crossing_with_every_default_written_out_is_the_paper_crossing():
+def test_at_the_defaults_the_crossing_is_every_earlier_versions_bit_for_bit():
     # pinned: the 100-drone crossing at v = 10, f = 30 of every earlier version (C = 114)
     results = run_inprocess(load_config("crossing", {"drones": 100}))
     assert results["collisions"] == 114

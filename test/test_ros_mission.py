@@ -25,7 +25,7 @@ from stig_interfaces_py.conversions import (
     tick_nanoseconds,
     tick_stamp,
 )
-from stig_interfaces_py.readiness import FIRE, HOST, Announcement
+from stig_interfaces_py.readiness import FIRE, HOST, WORLD, Announcement
 from stig_interfaces_py.records import COMMAND, REPORT, Mode, Phase
 from stig_mission.supervisor_node import SupervisorNode
 from stig_signal_world.world_node import WorldNode
@@ -151,6 +151,7 @@ class HostsProbe:
                 drones=ids,
             ),
             Announcement(probe, FIRE, lambda: drops.get_publisher_count() > 0),
+            Announcement(probe, WORLD, lambda: True),
         ]
         graph.pollers += [ready.poll for ready in self._ready]
 
@@ -177,7 +178,7 @@ def report_rows(drones=(0,), **values):
     return rows
 
 
-def test_the_supervisor_starts_only_once_the_hosts_and_the_fire_are_ready(graph, small):
+def test_the_supervisor_starts_only_once_the_hosts_the_fire_and_the_world_are_ready(graph, small):
     config = {**small, "drones": 2}
     supervisor = graph.add(SupervisorNode(config, context=graph.context))
     graph.spin_for(1.0)

@@ -17,7 +17,7 @@ from stig_interfaces_py.config import max_ticks
 from stig_interfaces_py.records import NO_SWARM_BEST
 from stig_mission.results import MissionRecord, mission_results
 from stig_mission.supervisor import Supervisor, swarm_best_of
-from stig_signal_world.field_kernel import load_kernel
+from stig_signal_world.field import load_kernel
 from stig_signal_world.world import SignalWorld
 from stig_swarm_drone.drones import DroneGroup
 from stig_swarm_drone.firefighting import MissionDrones

@@ -7,10 +7,11 @@ so "my writer sees your reader" is not enough. Each participant therefore
 checks the ends it owns (its readers' writers and its writers' readers) and,
 once they have all matched, says so once on /lockstep/ready
 (diagnostic_msgs/DiagnosticStatus: name its node, message "ready", values
-role and, for a drone host, the drone ids "first-last"). The fire and the
-hosts announce; the supervisor starts the mission's first tick only once
-every host and the fire have; the world starts tick 0 only once every host
-has, and, on the mission, the supervisor has published the phase of tick 0.
+role and, for a drone host, the drone ids "first-last"). The fire, the
+hosts and the world (once it can compute a tick) announce; the supervisor
+starts the mission's first tick only once every host, the fire and the
+world have; the world starts tick 0 only once every host has, and, on the
+mission, the supervisor has published the phase of tick 0.
 """
 
 import numpy as np
@@ -19,7 +20,7 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.conversions import status_values
 
-HOST, FIRE = "host", "fire"
+HOST, FIRE, WORLD = "host", "fire", "world"
 
 
 def drone_range_text(ids) -> str:
@@ -61,12 +62,13 @@ class Announcement:
 
 
 class Roster:
-    """Who has announced: the drones whose hosts are ready, and the fire."""
+    """Who has announced: the drones whose hosts are ready, the fire and the world."""
 
     def __init__(self, node, drones: int):
         self.drones = np.zeros(drones, dtype=bool)
         self.hosts: set[str] = set()
         self.fire = False
+        self.world = False
         self._node = node
         node.create_subscription(
             DiagnosticStatus, topics.LOCKSTEP_READY, self._on_ready, qos.ready(drones + 2)
@@ -74,10 +76,10 @@ class Roster:
 
     def _on_ready(self, msg: DiagnosticStatus) -> None:
         values = status_values(msg)
-        if msg.message != "ready" or values.get("role") not in (HOST, FIRE):
+        if msg.message != "ready" or values.get("role") not in (HOST, FIRE, WORLD):
             return
-        if values["role"] == FIRE:
-            self.fire = True
+        if values["role"] in (FIRE, WORLD):
+            setattr(self, values["role"], True)
             return
         try:
             ids = parse_drone_range(values.get("drones", ""))

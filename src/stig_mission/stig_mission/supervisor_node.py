@@ -123,6 +123,7 @@ class SupervisorNode(Node):
         return (
             self.roster.drones.all()
             and self.roster.fire
+            and self.roster.world
             and self._drops_pub.get_subscription_count() > 0
             and self._reports_sub.get_publisher_count() >= hosts
             and self._command_pub.get_subscription_count() >= hosts
@@ -132,6 +133,8 @@ class SupervisorNode(Node):
         if not self._ready():
             if time.monotonic() - self._created < self.settings.startup_timeout_s:
                 return
+            if not self.roster.world:
+                self.get_logger().error("the world never said it was ready")
             if not self.roster.fire:
                 self.get_logger().error(
                     "the fire node never said it was ready (it waits for every drone's host): "

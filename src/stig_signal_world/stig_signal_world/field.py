@@ -13,8 +13,6 @@ numbers bit for bit (tested) several times faster.
 
 import numpy as np
 
-from stig_signal_world.field_kernel import stencil_sums
-
 # Stencil offsets in units of dx, laid out as the rows of the sample grid:
 # row 0 is north (+y), column 0 is west (-x); the centre [1, 1] is the drone.
 STENCIL_OFFSETS = np.array(
@@ -79,8 +77,20 @@ def sample_stencil(
     """Each drone's locally sampled field: (N, 3, 3) from positions (N, 2),
     equal to sample_stencil_numpy: bit for bit at exponent 2, within a few
     ulp (the two libraries' pow) at others."""
+    # Imported at first use: numba takes a second to import, and a world
+    # process that imports it before its DDS participant exists is found by
+    # the others only at the next periodic announcement, 3 s later.
+    from stig_signal_world.field_kernel import stencil_sums
+
     column_x, row_y = _stencil_lines(positions, dx)
     return stencil_sums(column_x, row_y, emitters, r_ref, exponent)
+
+
+def load_kernel() -> None:
+    """Imports and loads the compiled kernel (field_kernel.load_kernel)."""
+    from stig_signal_world import field_kernel
+
+    field_kernel.load_kernel()
 
 
 def own_stencil(

@@ -38,8 +38,8 @@ from stig_interfaces_py.conversions import (
     tick_stamp,
 )
 from stig_interfaces_py.lockstep import AskRound, LockstepSettings
-from stig_interfaces_py.readiness import Roster
-from stig_signal_world.field_kernel import load_kernel
+from stig_interfaces_py.readiness import WORLD, Announcement, Roster
+from stig_signal_world.field import load_kernel
 from stig_signal_world.world import SignalWorld
 
 PUBLISH_CHUNKS = 4
@@ -78,8 +78,6 @@ class WorldNode(Node):
         self._altitude = config["swarm"]["altitude"]
         self._next_position = self.world.position.copy()
         self._next_airborne = self.world.airborne.copy()
-        # Not inside the first tick with flyers, where the supervisor would wait and ask again.
-        load_kernel()
         self._started_wall = time.monotonic()
         self._loop_started = None
         self._signals = [b""] * n  # the serialized signal of the current tick, kept for re-sends
@@ -107,6 +105,11 @@ class WorldNode(Node):
             self.create_timer(1.0 / self.freq, self._on_pace, clock=steady) if real_time else None
         )
         self._publish_clock()
+        # Once its endpoints exist (see field.sample_stencil), and before the
+        # supervisor may start: it waits for this announcement.
+        load_kernel()
+        self.ready = Announcement(self, WORLD, lambda: True)
+        self.ready.poll()  # transient local: a supervisor that comes later still hears it
 
     @property
     def resends(self) -> int:
