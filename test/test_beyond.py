@@ -3,6 +3,7 @@ summaries and the files they write; a bad command line exits 2."""
 
 import csv
 
+import numpy as np
 import pytest
 
 from scripts_run import run_script
@@ -35,17 +36,39 @@ def test_a_point_is_seeded_runs_of_the_crossing(tmp_path):
     runs = [run_point(point, 8, seed) for seed in (0, 1)]
     assert run_point(point, 8, 0) == runs[0]  # deterministic in the seed
     assert runs[0] != runs[1]
-    row = summarise(point, runs)
+    row = summarise(point, runs, 8)
     assert row["runs"] == 2 and row["C_over_T_low"] <= row["C_over_T"] <= row["C_over_T_high"]
     assert row["C_over_T"] == pytest.approx(sum(r["C"] / r["T"] for r in runs) / 2)
-    rows = [row, summarise(Point(3.0, noise_db=0.0, hears_itself=True), runs)]
+    rows = [row, summarise(Point(3.0, noise_db=0.0, hears_itself=True), runs, 8)]
     write_csv(rows, tmp_path / "noise.csv")
     with (tmp_path / "noise.csv").open() as f:
         assert [r["noise_db"] for r in csv.DictReader(f)] == ["1.0", "0.0"]
     text = markdown("noise", rows, 8, 2)
-    assert "| filters itself out | 3 | 0.1 | 1.0 |" in text and "hears itself (paper)" in text
+    assert "| 2D, ring r = 45 m | filters itself out | 3 | 0.1 | 1.0 |" in text
+    assert "hears itself (paper)" in text
     plot("noise", rows, tmp_path / "noise.png")
     assert (tmp_path / "noise.png").stat().st_size > 10_000
+
+
+def test_the_dimensions_study_compares_the_ring_with_spheres_of_its_density_and_radius(tmp_path):
+    points = STUDIES["dimensions"]
+    assert {(p.dimensions, p.same_density) for p in points} == {(2, False), (3, True), (3, False)}
+    assert {p.noise_db for p in points} == {0.0, 2.0} and len(set(points)) == len(points) == 30
+    dense = Point(3.0, dimensions=3, same_density=True)
+    drones = 100
+    ring_length, sphere_area = 2 * np.pi * 45.0 / drones, 4 * np.pi * dense.radius(drones) ** 2
+    assert sphere_area / drones == pytest.approx(ring_length**2)  # the same start density
+    assert dense.overrides(drones, 0)["crossing"]["radius"] == pytest.approx(7.98, abs=0.01)
+    assert Point(3.0, dimensions=3).radius(drones) == 45.0
+    runs = [run_point(dense, 20, seed) for seed in (0, 1)]
+    row = summarise(dense, runs, 20)
+    assert row["space"] == "3D, same density, sphere r = 17.8 m" and row["landed_fraction"] == 1.0
+    rows = [row, summarise(Point(3.0), runs, 20)]
+    plot("dimensions", rows, tmp_path / "dimensions.png")
+    assert (tmp_path / "dimensions.png").stat().st_size > 10_000
+    assert "| 3D, same density, sphere r = 17.8 m | hears itself (paper) | 3 |" in markdown(
+        "dimensions", rows, 20, 2
+    )
 
 
 @pytest.mark.parametrize(

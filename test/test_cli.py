@@ -74,6 +74,10 @@ def regular_file(tmp_path):
             ],
             "'seed'",
         ),
+        (
+            lambda tmp: ["--engine", "inprocess", "--dimensions", "3", "--ca", "orca"],
+            "orca is planar",
+        ),
         (lambda tmp: ["--processes", "0"], "--processes"),
         (lambda tmp: ["-n", "4", "--processes", "5"], "--processes"),
         (lambda tmp: ["-n", "4", "--remote-drones", "2-4"], "--remote-drones 2-4"),
@@ -104,6 +108,7 @@ def regular_file(tmp_path):
         "unknown key",
         "missing file",
         "negative seed",
+        "orca in 3D",
         "processes 0",
         "processes > n",
         "remote beyond n",

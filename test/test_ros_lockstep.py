@@ -98,6 +98,26 @@ def test_uncertain_readings_and_point_mass_flight_through_the_graph_match_the_in
     assert reference["trajectory_digest"] != run_inprocess(small_config())["trajectory_digest"]
 
 
+def test_a_3d_crossing_with_uncertain_readings_through_the_graph_matches_the_inprocess_engine(
+    graph,
+):
+    """Drones in a volume: 27-sample signals, poses with their height, a
+    landing to the ground; with every reading and flight setting off its default."""
+    from test_three_d import tight_crossing
+
+    config = tight_crossing(**UNCERTAIN)
+    world = graph.add(WorldNode(config, context=graph.context))
+    graph.host(config, [0, 1, 2, 3, 4])
+    graph.host(config, range(5, config["drones"]))
+    graph.spin_until(lambda: world.done, 60.0)
+    distributed = world.summary()
+    reference = run_inprocess(config)
+    assert distributed["completed"] and distributed["rejected"] == 0
+    for key in ("collisions", "ticks", "mission_duration_s", "trajectory_digest"):
+        assert distributed[key] == reference[key], key
+    assert world.world.position.shape == (config["drones"], 3)
+
+
 def test_a_signal_that_comes_twice_within_a_tick_steps_its_drone_once(graph):
     """A signal asked again arrives before the host has the tick's others:
     the drone steps once and its random stream (swarm.stochastic) is drawn once."""

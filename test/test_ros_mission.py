@@ -106,6 +106,18 @@ def test_a_mission_with_uncertain_readings_and_point_mass_flight_matches_the_inp
         assert distributed[key] == reference[key], key
 
 
+def test_a_3d_mission_through_the_graph_matches_the_inprocess_engine(graph, small):
+    config = {**small, "dimensions": 3}
+    world, supervisor, fire, _ = mission_graph(graph, config, [range(0, 4), range(4, 10)])
+    graph.spin_until(lambda: world.done and supervisor.done and fire.done, 120.0)
+    distributed = {**world.summary(), **supervisor.results(), **fire.results}
+    reference = run_inprocess(config)
+    assert distributed["completed"] and distributed["rejected"] == 0
+    for key in ("collisions", "ticks", "trajectory_digest", "phases", "water_drops"):
+        assert distributed[key] == reference[key], key
+    assert reference["trajectory_digest"] != run_inprocess(small)["trajectory_digest"]
+
+
 def test_a_host_that_hangs_mid_mission_loses_its_drones_and_the_mission_still_ends(graph, small):
     config = with_lockstep(small, drone_timeout_s=1.0)
     world, supervisor, fire, hosts = mission_graph(graph, config, [range(0, 7), range(7, 10)])

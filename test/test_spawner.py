@@ -153,6 +153,24 @@ def stale_shm(before: set[str]) -> set[str]:
     return shm_files() - before - held
 
 
+def test_a_3d_crossing_through_the_spawned_graph_matches_the_inprocess_engine(spawn, tmp_path):
+    args = ("--scenario", "crossing", "-n", "12", "--dimensions", "3", "--max-sim-time", "40")
+    runs = {}
+    for name, extra in (("ros", ("--processes", "2")), ("inprocess", ("--engine", "inprocess"))):
+        proc = spawn(tmp_path / name, *args, *extra)
+        out, err = proc.communicate(timeout=BOUND_S)
+        assert proc.returncode == 0, err
+        runs[name] = results(tmp_path / name)
+        assert np.load(tmp_path / name / "trajectory.npy").shape == (
+            runs[name]["ticks"] + 1,
+            12,
+            3,
+        )
+    assert runs["ros"]["completed"] and runs["ros"]["dimensions"] == 3
+    for key in RUN_KEYS:
+        assert runs["ros"][key] == runs["inprocess"][key], key
+
+
 @pytest.fixture(scope="module")
 def small_mission(tmp_path_factory):
     path = tmp_path_factory.mktemp("mission") / "small.yaml"

@@ -3,6 +3,7 @@
     python scripts/beyond_paper.py noise [--seeds 5] [--drones 100] [--output docs/beyond]
     python scripts/beyond_paper.py spacing [...]
     python scripts/beyond_paper.py acceleration [...]
+    python scripts/beyond_paper.py dimensions [...]
 
 `noise`: C/T of the crossing against the shadowing noise on every reading
 (0-6 dB) at f/v = 2, 3 and 6 (v = 10 m/s), for the paper's receiver, which
@@ -11,7 +12,12 @@ hears its own emission, and for one that filters out its own transmitter
 stencil spacings dx, at f/v = 3, with the receiver that filters itself out:
 what noise asks of the stencil. `acceleration`: C/T against the maximum
 acceleration of point-mass drones (dynamics.model: point_mass), against
-the paper's kinematic drones, at the same f/v. Each point is `--seeds`
+the paper's kinematic drones, at the same f/v. `dimensions`: C/T against
+f/v of the plane's crossing (a ring of radius 45 m) and of two 3D crossings
+(dimensions: 3): drones on a sphere at the same density (the same area per
+drone on the sphere as length per drone on the ring, so neighbours start as
+far apart: radius 45 sqrt(pi / N) m) and on a sphere of the ring's radius,
+without noise and with 2 dB (own signal filtered out). Each point is `--seeds`
 seeded runs (seed: the start jitter and the noise streams) with a 95%
 t-interval. Runs use the in-process engine, which the graph reproduces bit
 for bit (test_ros_lockstep), in `--jobs` processes. Writes <study>.csv,
@@ -40,6 +46,9 @@ NOISE_DB = (0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0)
 RECEIVERS = {True: "hears itself (paper)", False: "filters itself out"}
 ACCELERATIONS = (2.0, 5.0, 10.0, 20.0, 50.0, 100.0)  # m/s2; None: kinematic
 SPACINGS_M = (0.1, 0.3, 1.0)  # stencil dx; 0.1 m is the default
+RING_RADIUS_M = 45.0  # the crossing's (crossing.radius)
+DIMENSIONS_F_OVER_V = (1.5, 2.0, 3.0, 4.0, 6.0)
+DIMENSIONS_NOISE_DB = (0.0, 2.0)
 # A run that has not ended by then is counted over this time: noise can keep
 # drones from ever landing.
 MAX_SIM_TIME_S = 120.0
@@ -54,6 +63,22 @@ class Point:
     hears_itself: bool = True
     max_acceleration: float | None = None  # None: kinematic
     stencil_dx: float = 0.1
+    dimensions: int = 2
+    same_density: bool = False  # in 3D: a sphere at the ring's density, else of its radius
+
+    def radius(self, drones: int) -> float:
+        """The crossing's radius (m): in 3D at the ring's density, the
+        sphere whose area per drone is the square of the ring's length per
+        drone, 4 pi r^2 / N = (2 pi R / N)^2."""
+        if self.dimensions == 3 and self.same_density:
+            return RING_RADIUS_M * float(np.sqrt(np.pi / drones))
+        return RING_RADIUS_M
+
+    def space(self, drones: int) -> str:
+        if self.dimensions == 2:
+            return f"2D, ring r = {RING_RADIUS_M:g} m"
+        kind = "same density" if self.same_density else "same radius"
+        return f"3D, {kind}, sphere r = {self.radius(drones):.1f} m"
 
     def overrides(self, drones: int, seed: int) -> dict:
         dynamics = (
@@ -67,6 +92,8 @@ class Point:
             "freq": self.f_over_v * SPEED,
             "seed": seed,
             "max_sim_time": MAX_SIM_TIME_S,
+            "dimensions": self.dimensions,
+            "crossing": {"radius": self.radius(drones)},
             "swarm": {"stencil_dx": self.stencil_dx},
             "signal": {"shadowing_db": self.noise_db, "hears_itself": self.hears_itself},
             "dynamics": dynamics,
@@ -88,6 +115,12 @@ STUDIES = {
     "acceleration": [
         Point(r, max_acceleration=a) for r in F_OVER_V for a in (*ACCELERATIONS, None)
     ],
+    "dimensions": [
+        Point(r, noise_db=db, hears_itself=db == 0.0, dimensions=dims, same_density=dense)
+        for db in DIMENSIONS_NOISE_DB
+        for dims, dense in ((2, False), (3, True), (3, False))
+        for r in DIMENSIONS_F_OVER_V
+    ],
 }
 
 
@@ -100,9 +133,10 @@ def run_point(point: Point, drones: int, seed: int) -> dict:
     }
 
 
-def summarise(point: Point, runs: list[dict]) -> dict:
+def summarise(point: Point, runs: list[dict], drones: int) -> dict:
     rate = interval([r["C"] / r["T"] for r in runs])
     return {
+        "space": point.space(drones),
         "f_over_v": point.f_over_v,
         "freq_hz": point.f_over_v * SPEED,
         "noise_db": point.noise_db,
@@ -134,10 +168,12 @@ class Axes:
 
     title: str
     x: str  # the row key on the x axis
-    column: str  # its column heading in the Markdown table
+    column: str  # the heading of the Markdown table's column of `shown` (x unless given)
     x_label: str
     lines: str
     panels: str | None = None
+    panel_title: str = "receiver {}"
+    shown: str | None = None
 
 
 AXES = {
@@ -163,8 +199,18 @@ AXES = {
         "maximum acceleration (m/s2); rightmost: kinematic (the paper's)",
         "f_over_v",
     ),
+    "dimensions": Axes(
+        "f/v in the plane and in 3D",
+        "f_over_v",
+        "noise (dB)",
+        "sampling frequency over speed f/v (1/m)",
+        "space",
+        "noise_db",
+        "{:g} dB noise",
+        "noise_db",
+    ),
 }
-LINE_LABELS = {"f_over_v": "f/v = {:g}", "stencil_dx_m": "dx = {:g} m"}
+LINE_LABELS = {"f_over_v": "f/v = {:g}", "stencil_dx_m": "dx = {:g} m", "space": "{}"}
 
 
 def markdown(study: str, rows: list[dict], drones: int, seeds: int) -> str:
@@ -176,14 +222,15 @@ def markdown(study: str, rows: list[dict], drones: int, seeds: int) -> str:
         f"95% t-intervals; a run still flying at {MAX_SIM_TIME_S:g} s counts up to then. "
         f"Command: `python scripts/beyond_paper.py {study} --seeds {seeds} --drones {drones}`.",
         "",
-        f"| receiver | f/v (1/m) | dx (m) | {axes.column} | C/T (1/s) | 95% interval | C | T (s) "
-        "| landed |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"| space | receiver | f/v (1/m) | dx (m) | {axes.column} | C/T (1/s) | 95% interval "
+        "| C | T (s) | landed |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
-            f"| {RECEIVERS[r['hears_itself']]} | {r['f_over_v']:g} | {r['stencil_dx_m']:g} | "
-            f"{r[axes.x]} | {r['C_over_T']:.2f} | "
+            f"| {r['space']} | {RECEIVERS[r['hears_itself']]} | {r['f_over_v']:g} | "
+            f"{r['stencil_dx_m']:g} | "
+            f"{r[axes.shown or axes.x]} | {r['C_over_T']:.2f} | "
             f"{r['C_over_T_low']:.2f}-{r['C_over_T_high']:.2f} | "
             f"{r['C_mean']:.0f} | {r['T_mean_s']:.1f} | {r['landed_fraction']:.0%} |"
         )
@@ -197,7 +244,12 @@ def _x(value) -> float:
 
 def plot(study: str, rows: list[dict], path: Path) -> None:
     axes_of = AXES[study]
-    panels = sorted({r[axes_of.panels] for r in rows}, reverse=True) if axes_of.panels else [None]
+    # The paper's setting first: the receiver that hears itself, then noise ascending.
+    panels = (
+        sorted({r[axes_of.panels] for r in rows}, key=lambda v: (v is not True, v))
+        if axes_of.panels
+        else [None]
+    )
     fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels) + 1.5, 4.2), dpi=110)
     for ax, panel in zip(np.atleast_1d(axes), panels, strict=True):
         in_panel = [r for r in rows if panel is None or r[axes_of.panels] == panel]
@@ -224,7 +276,13 @@ def plot(study: str, rows: list[dict], path: Path) -> None:
             ax.set_xscale("log")
         ax.set_xlabel(axes_of.x_label)
         ax.set_ylabel("collisions per second C/T (1/s)")
-        ax.set_title(axes_of.title if panel is None else f"receiver {RECEIVERS[panel]}")
+        ax.set_title(
+            axes_of.title
+            if panel is None
+            else axes_of.panel_title.format(
+                RECEIVERS[panel] if axes_of.panels == "hears_itself" else panel
+            )
+        )
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Crossing, v = 10 m/s; labels: share of drones landed, where below 100%")
@@ -273,7 +331,8 @@ def main(argv=None) -> int:
             future.add_done_callback(lambda _f: bar.update())
         results = [f.result() for f in futures]
     rows = [
-        summarise(p, results[k * args.seeds : (k + 1) * args.seeds]) for k, p in enumerate(points)
+        summarise(p, results[k * args.seeds : (k + 1) * args.seeds], args.drones)
+        for k, p in enumerate(points)
     ]
     stem = args.output / args.study
     write_csv(rows, stem.with_suffix(".csv"))

@@ -13,31 +13,49 @@ from stig_interfaces_py.layout import initial_layout  # noqa: E402
 
 
 def plot_trajectories(config: dict, trajectory: np.ndarray, results: dict, path: Path) -> None:
-    """Top view: every drone's path (T, N, 2), its start and its goal; lost
-    drones in red."""
+    """Top view: every drone's path (T, N, D), its start and its goal; lost
+    drones in red. In 3D also a side view (x, z) beside it."""
     _, goal = initial_layout(config)
     size = config["domain_size"]
-    fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
+    views = [(0, 1)] if trajectory.shape[2] == 2 else [(0, 1), (0, 2)]
+    fig, axes = plt.subplots(1, len(views), figsize=(7 * len(views), 7), dpi=110, squeeze=False)
     colours = plt.cm.hsv(np.linspace(0, 1, trajectory.shape[1], endpoint=False))
     width = 0.6 if trajectory.shape[1] <= 200 else 0.25
-    for i in range(trajectory.shape[1]):
-        ax.plot(trajectory[:, i, 0], trajectory[:, i, 1], lw=width, color=colours[i], alpha=0.8)
-    ax.scatter(
-        *trajectory[0].T, s=8, facecolors="none", edgecolors="k", linewidths=0.5, label="start"
-    )
-    ax.scatter(*goal.T, s=6, marker="x", c="k", linewidths=0.5, label="goal")
     lost = results["lost_drones"]
-    if lost:
-        ax.scatter(*trajectory[-1, lost].T, s=20, c="red", label=f"lost ({len(lost)})")
-    ax.set(xlim=(0, size), ylim=(0, size), aspect="equal", xlabel="x [m]", ylabel="y [m]")
-    ax.set_title(
-        f"{results['scenario']}: {results['drones']} drones, v = {results['speed']:g} m/s, "
-        f"f = {results['freq']:g} Hz\nC = {results['collisions']}, T = "
-        f"{results['mission_duration_s']:.1f} s"
+    # The side view draws flight only: a drone on the ground (z = 0) is not in the air.
+    flying = np.where(trajectory[..., -1:] > 0.0, trajectory, np.nan)
+    for ax, (a, b) in zip(axes[0], views):
+        drawn = trajectory if b == 1 else flying
+        for i in range(trajectory.shape[1]):
+            ax.plot(drawn[:, i, a], drawn[:, i, b], lw=width, color=colours[i], alpha=0.8)
+        start = trajectory[0]
+        ax.scatter(
+            start[:, a],
+            start[:, b],
+            s=8,
+            facecolors="none",
+            edgecolors="k",
+            linewidths=0.5,
+            label="start",
+        )
+        ax.scatter(goal[:, a], goal[:, b], s=6, marker="x", c="k", linewidths=0.5, label="goal")
+        if lost:
+            end = trajectory[-1, lost]
+            ax.scatter(end[:, a], end[:, b], s=20, c="red", label=f"lost ({len(lost)})")
+        if b == 1:
+            ax.set(xlim=(0, size), ylim=(0, size), aspect="equal", ylabel="y [m]")
+        else:  # up to the highest flight: a mission's band is a few metres of a 100 m domain
+            top = min(size, 1.25 * float(trajectory[..., 2].max()))
+            ax.set(xlim=(0, size), ylim=(0, top), ylabel="z [m] (side view, in flight)")
+        ax.set_xlabel("x [m]")
+        ax.legend(loc="upper right", fontsize=8)
+    fig.suptitle(
+        f"{results['scenario']}{' in 3D' if len(views) == 2 else ''}: {results['drones']} "
+        f"drones, v = {results['speed']:g} m/s, f = {results['freq']:g} Hz\nC = "
+        f"{results['collisions']}, T = {results['mission_duration_s']:.1f} s"
         f"{', interrupted' if results['interrupted'] else ''}",
         fontsize=10,
     )
-    ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

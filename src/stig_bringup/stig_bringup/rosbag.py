@@ -75,9 +75,10 @@ def write_recording(
     timeline: dict | None = None,
     completed: bool = False,
 ) -> None:
-    """trajectory: (ticks + 1, N, 2) positions; timeline: Timeline.arrays()
-    of the mission (None for a crossing); completed: the mission ended (its
-    last phase message says finished). `path`: a folder that must not exist yet."""
+    """trajectory: (ticks + 1, N, 2) positions, (ticks + 1, N, 3) in 3D;
+    timeline: Timeline.arrays() of the mission (None for a crossing);
+    completed: the mission ended (its last phase message says finished).
+    `path`: a folder that must not exist yet."""
     freq = config["freq"]
     streams = Streams(config)
     store = get_typestore(Stores.ROS2_JAZZY)

@@ -33,6 +33,7 @@ from stig_bringup.rosbag import write_recording
 from stig_bringup.scenario import load_scenario
 from stig_interfaces_py.config import (
     AVOIDANCE_METHODS,
+    DIMENSIONS,
     ScenarioError,
     save_config,
     shipped_scenarios,
@@ -98,6 +99,12 @@ def parse_args(argv):
         "--output", type=Path, help="output folder (default: runs/<scenario>-n<N>-<time>)"
     )
     p.add_argument("--seed", type=int, help="seed of the start jitter and of a stochastic U")
+    p.add_argument(
+        "--dimensions",
+        type=int,
+        choices=DIMENSIONS,
+        help="2: the paper's plane (scenario default); 3: drones in a volume",
+    )
     p.add_argument(
         "--real-time", action="store_true", help="pace the clock to wall time, for watching live"
     )
@@ -669,6 +676,7 @@ def main(argv=None) -> int:
         "freq": args.freq,
         "max_sim_time": args.max_sim_time,
         "seed": args.seed,
+        "dimensions": args.dimensions,
         "swarm": {"avoidance": args.ca},
     }
     try:
@@ -748,6 +756,7 @@ def main(argv=None) -> int:
         "scenario": args.scenario,
         "engine": args.engine,
         "seed": config["seed"],
+        "dimensions": config["dimensions"],
         "avoidance": config["swarm"]["avoidance"],
         **summary,
     }

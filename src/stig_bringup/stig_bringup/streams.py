@@ -271,14 +271,19 @@ class SwarmMarkers:
         battery: np.ndarray | None = None,
         lost: np.ndarray | None = None,
     ) -> bytes:
-        """The array at sim time `nanoseconds`: positions (N, 2), airborne
-        flags; on a mission also modes, water and battery as fractions of
-        full (0-1), and lost flags. Without modes every drone is white and its label empty."""
+        """The array at sim time `nanoseconds`: positions (N, 2) at flight
+        altitude while airborne, or (N, 3) in 3D, airborne flags; on a
+        mission also modes, water and battery as fractions of full (0-1), and
+        lost flags. Without modes every drone is white and its label empty."""
         n = self.drones
         buf = np.frombuffer(bytearray(self.template), dtype=np.uint8)
         sec, nanosec = divmod(int(nanoseconds), NANOSECONDS)
         buf[self._stamp_at] = np.frombuffer(_STAMP.pack(sec, nanosec), dtype=np.uint8)
-        xyz = np.column_stack([position, np.where(airborne, self.altitude, 0.0)])
+        xyz = (
+            position
+            if position.shape[1] == 3
+            else np.column_stack([position, np.where(airborne, self.altitude, 0.0)])
+        )
         buf[self._xyz_at] = _bytes_of(xyz, "<f8", 8)
         buf[self._label_xyz_at] = _bytes_of(
             xyz + [0.0, 0.0, LABEL_HEIGHT_M + 0.5 * DRONE_SIZE_M], "<f8", 8
@@ -307,7 +312,7 @@ class Streams:
     def __init__(self, config: dict):
         self.config = config
         self.freq = config["freq"]
-        self._poses_template, self._poses_stamp_at, self._poses_xy_at = self._poses(
+        self._poses_template, self._poses_stamp_at, self._poses_xyz_at = self._poses(
             config["drones"]
         )
         if config["scenario"] == "firefighting":
@@ -342,26 +347,29 @@ class Streams:
         )
 
     def poses(self, nanoseconds: int, position: np.ndarray) -> bytes:
-        """Positions (N, 2) at altitude 0 (the markers show altitude), drone order."""
+        """Positions (N, 2) at altitude 0 (the markers show altitude), or
+        (N, 3) in 3D, drone order."""
         buf = np.frombuffer(bytearray(self._poses_template), dtype=np.uint8)
         sec, nanosec = divmod(int(nanoseconds), NANOSECONDS)
         buf[self._poses_stamp_at] = np.frombuffer(_STAMP.pack(sec, nanosec), dtype=np.uint8)
-        buf[self._poses_xy_at] = _bytes_of(position, "<f8", 8)
+        if position.shape[1] == 2:
+            position = np.column_stack([position, np.zeros(len(position))])
+        buf[self._poses_xyz_at] = _bytes_of(position, "<f8", 8)
         return buf.tobytes()
 
     @staticmethod
     def _poses(drones: int) -> tuple[bytes, np.ndarray, np.ndarray]:
-        """A PoseArray template of N poses, where its stamp and each x, y are."""
-        sentinel_xy = 1e9 + np.arange(2.0 * drones).reshape(drones, 2)
+        """A PoseArray template of N poses, where its stamp and each x, y, z are."""
+        sentinel_xyz = 1e9 + np.arange(3.0 * drones).reshape(drones, 3)
         msg = _T["geometry_msgs/msg/PoseArray"](
             header=_header(2_000_000_000 * NANOSECONDS),
-            poses=[_pose(x, y) for x, y in sentinel_xy],
+            poses=[_pose(x, y, z) for x, y, z in sentinel_xyz],
         )
         template = bytes(_STORE.serialize_cdr(msg, TYPES[topics.SWARM_POSES]))
         return (
             template,
             _byte_spans(template, [struct.pack("<i", 2_000_000_000)], 8),
-            _byte_spans(template, [_F64.pack(v) for v in sentinel_xy.flat], 8),
+            _byte_spans(template, [_F64.pack(v) for v in sentinel_xyz.flat], 8),
         )
 
     def phase(self, nanoseconds: int, phase: str, start_s: float, finished: bool) -> bytes:

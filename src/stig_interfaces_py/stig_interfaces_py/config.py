@@ -21,6 +21,7 @@ KINDS = ("crossing", "firefighting")
 AVOIDANCE_METHODS = ("stigmergy", "none", "orca")  # swarm.avoidance; the first is the paper's
 ATTRACTORS = ("pso", "spread")  # mission.attractor; the first is the paper's
 DYNAMICS = ("kinematic", "point_mass")  # dynamics.model; the first is the paper's
+DIMENSIONS = (2, 3)  # the first is the paper's
 
 # Keys that must be strictly positive numbers.
 POSITIVE = {
@@ -78,6 +79,7 @@ POSITIVE = {
 # Keys that must be numbers >= 0.
 NON_NEGATIVE = {
     "seed",
+    "swarm.altitude_band_m",
     "crossing.jitter",
     "crossing.disc_drones",
     "signal.shadowing_db",
@@ -201,10 +203,28 @@ def _without_none(overrides: dict) -> dict:
     }
 
 
-def _choice(config: dict, name: str, choices: tuple[str, ...]) -> None:
+def _choice(config: dict, name: str, choices: tuple) -> None:
     if _get(config, name) not in choices:
         raise ScenarioError(
-            f"parameter '{name}' must be one of {', '.join(choices)}, got {_get(config, name)!r}"
+            f"parameter '{name}' must be one of {', '.join(map(str, choices))}, "
+            f"got {_get(config, name)!r}"
+        )
+
+
+def _validate_volume(config: dict) -> None:
+    """What 3D asks beyond the plane's checks."""
+    swarm = config["swarm"]
+    if swarm["avoidance"] == "orca":
+        raise ScenarioError(
+            "parameter 'swarm.avoidance' orca is planar (pyrvo's ORCA is 2D): with "
+            "'dimensions' 3 use stigmergy or none"
+        )
+    lowest = swarm["altitude"] - swarm["altitude_band_m"] / 2
+    if lowest <= ground_clearance(config):
+        raise ScenarioError(
+            "parameters 'swarm.altitude' and 'swarm.altitude_band_m': the lowest cruise "
+            f"altitude {lowest:g} m must be above the ground clearance "
+            f"{ground_clearance(config):g} m"
         )
 
 
@@ -228,6 +248,9 @@ def validate(config: dict) -> None:
         raise ScenarioError(f"parameter 'swarm.u' must be in [0, 1], got {swarm['u']}")
     _choice(config, "swarm.avoidance", AVOIDANCE_METHODS)
     _choice(config, "dynamics.model", DYNAMICS)
+    _choice(config, "dimensions", DIMENSIONS)
+    if config["dimensions"] == 3:
+        _validate_volume(config)
     _validate_mission(config)
     _validate_fire(config)
     if config["scenario"] == "crossing":
@@ -240,6 +263,12 @@ def _validate_crossing(config: dict) -> None:
     crossing, n = config["crossing"], config["drones"]
     radius, spacing = crossing["radius"], crossing["spacing"]
     per_disc = crossing["disc_drones"] or n
+    dims = config["dimensions"]
+    if dims == 3 and disc_pitch(config) > config["domain_size"]:
+        raise ScenarioError(
+            f"in 3D the crossing's ball and two spacings under it must fit under the domain's "
+            f"top: set 'domain_size' to at least {disc_pitch(config):g} m"
+        )
     if per_disc == n:
         if radius > config["domain_size"] / 2:
             raise ScenarioError(
@@ -253,10 +282,11 @@ def _validate_crossing(config: dict) -> None:
                 f"{n} drones at 'crossing.disc_drones' {per_disc} fly on {side} x {side} discs "
                 f"{disc_pitch(config):g} m apart: set 'domain_size' to at least {needed:g} m"
             )
-    capacity = crossing_capacity(radius, spacing)
+    capacity = crossing_capacity(radius, spacing, dims)
     if per_disc > capacity:
         raise ScenarioError(
-            f"{per_disc} drones do not fit on crossing rings of radius {radius} m "
+            f"{per_disc} drones do not fit on crossing {'rings' if dims == 2 else 'shells'} "
+            f"of radius {radius} m "
             f"at {spacing} m spacing (at most {capacity})"
         )
 
@@ -326,6 +356,12 @@ def _validate_mission_layout(config: dict) -> None:
                 f"parameter 'mission.{name}': a grid of {side} x {side} points {spacing} m apart "
                 f"for {config['drones']} drones does not fit in the domain from there"
             )
+
+
+def ground_clearance(config: dict) -> float:
+    """m, in 3D the least height of a flying drone's centre: its radius,
+    half the collision distance."""
+    return config["swarm"]["collision_distance"] / 2
 
 
 def max_step(config: dict) -> float:

@@ -3,10 +3,13 @@
 - A drone's sampled field is a sensor_msgs/Image, 3 x 3, encoding 64FC1:
   row 0 is north (+y), column 0 west (-x), spacing swarm.stencil_dx, the
   drone at the centre; header.frame_id "world", header.stamp the tick time.
+  In 3D (dimensions: 3) it is 9 x 3: the stencil's three layers stacked,
+  the upper (+z) one in rows 0-2, each laid out as in the plane.
 - A drone host's answer is a sensor_msgs/PointCloud2 in frame "world", one
-  point per drone it steps (float64 x, y, z in metres, z the altitude, 0 once
-  landed; uint32 drone, the drone's id), stamped with the time the poses are
-  valid at.
+  point per drone it steps (float64 x, y, z in metres; uint32 drone, the
+  drone's id), stamped with the time the poses are valid at. z is the
+  altitude: in the plane the flight altitude or 0 once landed, in 3D the
+  drone's height, 0 on the ground (a flying drone is always above it).
 - Simulated time advances in ticks of 1/f; tick k is stamped k/f, rounded to
   the nanosecond, and a stamp maps back to its tick by rounding.
 
@@ -85,7 +88,9 @@ def image_message(values: np.ndarray, stamp: Time | None = None) -> Image:
 
 
 def stencil_message(samples: np.ndarray | None = None, stamp: Time | None = None) -> Image:
-    return image_message(np.zeros((3, 3)) if samples is None else samples, stamp)
+    """A drone's samples (3, 3), or (3, 3, 3) in 3D, as its signal Image."""
+    samples = np.zeros((3, 3)) if samples is None else samples
+    return image_message(samples.reshape(-1, 3), stamp)
 
 
 def _stamp_of(raw: bytes) -> int:
@@ -178,8 +183,9 @@ class ImageCodec:
         return _stamp_of(raw), values
 
 
-_STENCIL = ImageCodec(3, 3)
-_STENCIL_VALUES = struct.Struct("<9d")
+# Per dimension: the signal's codec, and its samples as a struct.
+_STENCILS = {dims: ImageCodec(3 ** (dims - 1), 3) for dims in (2, 3)}
+_STENCIL_VALUES = {dims: struct.Struct(f"<{3**dims}d") for dims in (2, 3)}
 
 
 def _matches(raw: bytes, template: bytes, fixed) -> bool:
@@ -192,23 +198,26 @@ def _matches(raw: bytes, template: bytes, fixed) -> bool:
 
 
 def encode_stencil(samples: np.ndarray, nanoseconds: int) -> bytes:
-    """Serialized stencil Image for (3, 3) samples stamped at `nanoseconds`."""
-    return _STENCIL.encode(samples, nanoseconds)
+    """Serialized stencil Image for (3, 3) samples, or (3, 3, 3) in 3D,
+    stamped at `nanoseconds`."""
+    return _STENCILS[samples.ndim].encode(samples, nanoseconds)
 
 
-def decode_stencil(raw: bytes) -> tuple[int, np.ndarray] | None:
-    """(stamp in ns, (3, 3) samples) of a serialized stencil Image, or None if
-    it is malformed, non-finite or negative (a field strength is never below 0).
+def decode_stencil(raw: bytes, dims: int = 2) -> tuple[int, np.ndarray] | None:
+    """(stamp in ns, (3,) * dims samples) of a serialized stencil Image, or
+    None if it is malformed, non-finite or negative (a field strength is
+    never below 0).
 
     Nine floats are checked faster as a Python tuple than as an array: this
     runs once per drone per tick."""
-    if not _matches(raw, _STENCIL.template, _STENCIL.fixed):
+    codec = _STENCILS[dims]
+    if not _matches(raw, codec.template, codec.fixed):
         return None
-    values = _STENCIL_VALUES.unpack_from(raw, _STENCIL.data_at)
+    values = _STENCIL_VALUES[dims].unpack_from(raw, codec.data_at)
     # A finite sum rules out NaN and infinities; min() then rules out negatives.
     if not (math.isfinite(sum(values)) and min(values) >= 0.0):
         return None
-    return _stamp_of(raw), np.array(values).reshape(3, 3)
+    return _stamp_of(raw), np.array(values).reshape((3,) * dims)
 
 
 def decode_temperature(raw: bytes, codec: ImageCodec) -> tuple[int, np.ndarray] | None:
@@ -375,6 +384,14 @@ POSE_POINT = np.dtype(
         "itemsize": 32,
     }
 )
+
+
+def pose_altitude(position: np.ndarray, airborne: np.ndarray, flight_altitude: float):
+    """The z of drones' poses (k,) from their positions (k, D): in the plane
+    the flight altitude while airborne and 0 once landed, in 3D their height."""
+    if position.shape[1] == 3:
+        return position[:, 2]
+    return np.where(airborne, flight_altitude, 0.0)
 
 
 def read_poses(

@@ -1,6 +1,11 @@
 """Where things are, as a configuration lays them out: the crossing's start
-rings, the mission's slot grids, the fire's grid, and an even point pattern.
-Pure numpy; every process derives the same layout from the same scenario."""
+rings (shells in 3D), the mission's slot grids and cruise altitudes, the
+fire's grid, and an even point pattern. Pure numpy; every process derives
+the same layout from the same scenario.
+
+In the plane (dimensions: 2, the paper's) a position is (x, y), at flight
+altitude while airborne; in 3D (dimensions: 3) it is (x, y, z), z = 0 on
+the ground."""
 
 from dataclasses import dataclass
 
@@ -17,15 +22,32 @@ def crossing_rings(radius: float, spacing: float) -> list[tuple[float, int]]:
     return rings
 
 
-def crossing_capacity(radius: float, spacing: float) -> int:
-    return sum(count for _, count in crossing_rings(radius, spacing))
+def crossing_shells(radius: float, spacing: float) -> list[tuple[float, int]]:
+    """Concentric start shells (3D), outermost first: (radius, how many
+    drones fit, each on a patch of spacing^2 of its sphere)."""
+    return [
+        (r, int(4.0 * np.pi * r * r // (spacing * spacing)))
+        for r, _ in crossing_rings(radius, spacing)
+    ]
+
+
+def crossing_capacity(radius: float, spacing: float, dims: int = 2) -> int:
+    layers = crossing_rings if dims == 2 else crossing_shells
+    return sum(count for _, count in layers(radius, spacing))
+
+
+def stencil_shape(dims: int) -> tuple[int, ...]:
+    """A drone's samples of the field: a 3 x 3 grid in the plane, a
+    3 x 3 x 3 cube in 3D (stig_signal_world.field)."""
+    return (3,) * dims
 
 
 def crossing_discs(config: dict) -> tuple[np.ndarray, np.ndarray]:
-    """The crossing's discs: their centres (K, 2), on a square grid centred in
-    the domain and filled row by row from the south-west, and which disc
-    each drone flies in (N,). One disc holds all the drones unless
-    crossing.disc_drones > 0 caps it."""
+    """The crossing's discs (balls in 3D): their centres (K, D), on a square
+    grid centred in the domain and filled row by row from the south-west
+    (in 3D at a height of half the pitch, so the lowest start is two
+    spacings above the ground), and which disc each drone flies in (N,).
+    One disc holds all the drones unless crossing.disc_drones > 0 caps it."""
     crossing, n = config["crossing"], config["drones"]
     per_disc = crossing["disc_drones"] or n
     discs = -(-n // per_disc)
@@ -34,6 +56,8 @@ def crossing_discs(config: dict) -> tuple[np.ndarray, np.ndarray]:
     k = np.arange(discs)
     grid = np.column_stack([k % side, k // side]) - (side - 1) / 2
     centres = config["domain_size"] / 2 + pitch * grid
+    if config["dimensions"] == 3:
+        centres = np.column_stack([centres, np.full(discs, pitch / 2)])
     return centres, np.arange(n) // per_disc
 
 
@@ -55,29 +79,68 @@ def _ring_offsets(radius: float, spacing: float, n: int) -> np.ndarray:
     return np.array(offsets)
 
 
-def initial_layout(config: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Start and goal positions (N, 2) of every drone; deterministic in the seed.
+_GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
 
-    Crossing: drones fill the outer rings first, evenly spaced on each; a
-    drone's goal is the point opposite its start through the centre of its
-    disc (crossing_discs).
-    Firefighting: every drone starts docked in its slot, and returns there.
+
+def _shell_offsets(radius: float, spacing: float, n: int) -> np.ndarray:
+    """Offsets (n, 3) from the centre of n starts, outer shells first, each
+    shell's drones spread evenly over its sphere (a Fibonacci lattice)."""
+    offsets = []
+    for r, capacity in crossing_shells(radius, spacing):
+        count = min(capacity, n - len(offsets))
+        k = np.arange(count)
+        z = 1.0 - 2.0 * (k + 0.5) / count
+        ring = np.sqrt(1.0 - z * z)
+        angle = _GOLDEN_ANGLE * k
+        offsets.extend(r * np.column_stack([ring * np.cos(angle), ring * np.sin(angle), z]))
+        if len(offsets) == n:
+            break
+    return np.array(offsets)
+
+
+def initial_layout(config: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Start and goal positions (N, D) of every drone; deterministic in the seed.
+
+    Crossing: drones fill the outer rings (shells in 3D) first, evenly
+    spaced on each; a drone's goal is the point opposite its start through
+    the centre of its disc (crossing_discs).
+    Firefighting: every drone starts docked in its slot (on the ground),
+    and returns there.
     """
+    dims = config["dimensions"]
     if config["scenario"] == "firefighting":
-        dock = mission_places(config)["dock"]
+        dock = in_space(mission_places(config)["dock"], 0.0, dims)
         return dock, dock.copy()
     n = config["drones"]
     crossing = config["crossing"]
     centres, disc = crossing_discs(config)
-    offsets = np.empty((n, 2))
+    place = _ring_offsets if dims == 2 else _shell_offsets
+    offsets = np.empty((n, dims))
     for k in range(len(centres)):
         mine = disc == k
-        offsets[mine] = _ring_offsets(crossing["radius"], crossing["spacing"], int(mine.sum()))
+        offsets[mine] = place(crossing["radius"], crossing["spacing"], int(mine.sum()))
     centre = centres[disc]
     rng = np.random.default_rng(config["seed"])
-    start = centre + offsets + rng.uniform(-crossing["jitter"], crossing["jitter"], (n, 2))
-    goal = centre - offsets + rng.uniform(-crossing["jitter"], crossing["jitter"], (n, 2))
+    start = centre + offsets + rng.uniform(-crossing["jitter"], crossing["jitter"], (n, dims))
+    goal = centre - offsets + rng.uniform(-crossing["jitter"], crossing["jitter"], (n, dims))
     return start, goal
+
+
+def in_space(points: np.ndarray, z, dims: int) -> np.ndarray:
+    """Plane points (n, 2) as positions: themselves in the plane, at height
+    z (a number or one per point) in 3D."""
+    if dims == 2:
+        return points
+    return np.column_stack([points, np.broadcast_to(np.asarray(z, dtype=np.float64), len(points))])
+
+
+def cruise_altitudes(config: dict) -> np.ndarray:
+    """Each drone's altitude (N,) m in 3D: spread evenly over
+    swarm.altitude +- swarm.altitude_band_m / 2 by drone id (a golden-ratio
+    sequence, so any group of drones covers the band)."""
+    swarm = config["swarm"]
+    fraction = np.mod(np.arange(config["drones"]) * (np.sqrt(5.0) - 1.0) / 2.0, 1.0)
+    return swarm["altitude"] + swarm["altitude_band_m"] * (fraction - 0.5)
 
 
 def grid_side(drones: int) -> int:

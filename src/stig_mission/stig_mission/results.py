@@ -122,13 +122,14 @@ class MissionRecord:
     field, at its first occurrence), the timeline and the diversity of one mission."""
 
     def __init__(self, domain_size: float, position: np.ndarray, freq: float):
-        """`position`: where the drones start (docked). The initial snapshot
+        """`position`: where the drones start (docked; (N, 2) or (N, 3), the
+        snapshots are top views as the reports are). The initial snapshot
         takes the first field `add` is given (that of the first tick's end),
         so a record needs no fire model of its own."""
         self.snapshots = {}
         self.timeline = Timeline(freq)
         self.diversity = Diversity(domain_size)
-        self._start = np.array(position)
+        self._start = np.array(position)[:, :2]
         self._freq = freq
 
     def add(self, time_s: float, supervisor: Supervisor, reports: DroneReports, fire) -> None:

@@ -19,7 +19,7 @@ def closest_approach_sq(
 ) -> np.ndarray:
     """Squared minimum distance during the step for the pairs (i, j).
 
-    start, end: (N, 2) positions at the beginning and end of the step.
+    start, end: (N, D) positions at the beginning and end of the step, D = 2 or 3.
     """
     d0 = start[i] - start[j]
     d1 = end[i] - end[j]
@@ -48,7 +48,7 @@ def _near_pairs(points: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarra
     second = first + 1 + np.arange(len(first)) - np.repeat(np.cumsum(counts) - counts, counts)
     a, b = order[first], order[second]
     gap = points[a] - points[b]
-    near = gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1] < reach * reach
+    near = np.einsum("ij,ij->i", gap, gap) < reach * reach
     a, b = a[near], b[near]
     return np.minimum(a, b), np.maximum(a, b)
 

@@ -51,7 +51,7 @@ class Receiver:
         )
 
     def read(self, field: np.ndarray, drones: np.ndarray, tick: int, swarm: int) -> np.ndarray:
-        """Readings (k, 3, 3) of the field (k, 3, 3) at the stencils of
+        """Readings (k, *stencil) of the field (k, *stencil) at the stencils of
         drones `drones` (ids out of `swarm`) at tick `tick`; delay aside."""
         if self.shadowing_db == 0.0 and self.quantisation_db == 0.0:
             # No dB round trip: a field above the floor stays bit for bit.
@@ -59,15 +59,16 @@ class Receiver:
         with np.errstate(divide="ignore"):  # a field of 0 is -inf dB: below any floor
             level_db = 10.0 * np.log10(field)
         if self.shadowing_db > 0.0:
-            level_db = level_db + self.shadowing_db * self.noise(tick, swarm)[drones]
+            noise = self.noise(tick, swarm, field.shape[1:])
+            level_db = level_db + self.shadowing_db * noise[drones]
         if self.quantisation_db > 0.0:
             level_db = self.quantisation_db * np.round(level_db / self.quantisation_db)
         return np.where(level_db < self.sensitivity_db, 0.0, 10.0 ** (level_db / 10.0))
 
-    def noise(self, tick: int, swarm: int) -> np.ndarray:
-        """Standard normal draws (swarm, 3, 3): every drone's for this tick."""
+    def noise(self, tick: int, swarm: int, stencil: tuple[int, ...]) -> np.ndarray:
+        """Standard normal draws (swarm, *stencil): every drone's for this tick."""
         return np.random.default_rng([self.seed, tick, _NOISE_STREAM]).standard_normal(
-            (swarm, 3, 3)
+            (swarm, *stencil)
         )
 
 
@@ -84,17 +85,18 @@ class Delay:
     def __call__(
         self, readings: np.ndarray, drones: np.ndarray, flying: np.ndarray, tick: int
     ) -> np.ndarray:
-        """readings (k, 3, 3) of `drones` (k,) at `tick`; `flying` (k,) which are airborne."""
+        """readings (k, *stencil) of `drones` (k,) at `tick`; `flying` (k,) which are airborne."""
         if self.ticks == 0:
             return readings
         if tick not in self._past:
             self._past = {t: r for t, r in self._past.items() if t >= tick - self.ticks}
-            self._past[tick] = np.full((self._swarm, 3, 3), np.nan)
+            self._past[tick] = np.full((self._swarm, *readings.shape[1:]), np.nan)
         self._past[tick][drones[flying]] = readings[flying]
         handed = readings.copy()
         waiting = flying.copy()  # rows still to be handed a past reading
+        corner = (drones,) + (0,) * (readings.ndim - 1)  # a reading's first point
         for t in sorted(self._past):  # oldest first: tick - ticks, if kept
-            found = waiting & ~np.isnan(self._past[t][drones, 0, 0])
+            found = waiting & ~np.isnan(self._past[t][corner])
             handed[found] = self._past[t][drones[found]]
             waiting &= ~found
         return handed

@@ -43,7 +43,7 @@ class SignalWorld:
         self.tick = 0
         self._digest = hashlib.sha256()
         self._digest.update(self.position.tobytes())
-        self.trajectory = [self.position]  # every drone's (x, y) at every tick
+        self.trajectory = [self.position]  # every drone's (x, y), or (x, y, z), at every tick
 
     @classmethod
     def from_config(cls, config: dict) -> "SignalWorld":
@@ -67,11 +67,11 @@ class SignalWorld:
         return np.flatnonzero(self.airborne & ~self.lost)
 
     def samples(self, flying: np.ndarray) -> np.ndarray:
-        """(len(flying), 3, 3) stencil readings of the cumulative field."""
+        """(len(flying), *stencil) stencil readings of the cumulative field."""
         return self.samples_at(flying, self.position[flying])
 
     def samples_at(self, drones: np.ndarray, emitters: np.ndarray) -> np.ndarray:
-        """What drones `drones` read (len(drones), 3, 3) at their stencils of
+        """What drones `drones` read (len(drones), *stencil) at their stencils of
         the field of `emitters` (the flying drones' positions, in drone
         order). Any split of a tick's drones into calls reads the same."""
         position = self.position[drones]

@@ -76,6 +76,7 @@ class WorldNode(Node):
         self._bound = 3.0 * config["domain_size"]
         self._reach = max_step(config) * _REACH_MARGIN
         self._altitude = config["swarm"]["altitude"]
+        self._dims = config["dimensions"]
         self._next_position = self.world.position.copy()
         self._next_airborne = self.world.airborne.copy()
         self._started_wall = time.monotonic()
@@ -195,21 +196,32 @@ class WorldNode(Node):
                     f"stamped for tick {tick - 1}, ahead of the world's tick {self.world.tick}"
                 )
             return  # an answer to an earlier tick, repeated
-        gap = xyz[:, :2] - self.world.position[ids]
-        if not (
-            np.all(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1] <= self._reach * self._reach)
-            and np.isin(xyz[:, 2], (0.0, self._altitude)).all()
-        ):
+        if not self._reachable(ids, xyz):
             self._reject(
-                "a pose no drone can reach in one tick, or at an altitude that is neither 0 nor "
-                "flight's"
+                "a pose no drone can reach in one tick, or at an altitude it cannot have (in "
+                "the plane neither 0 nor flight's; in 3D below the ground)"
             )
             return
         fresh = self.round.pending[ids]
-        self._next_position[ids[fresh]] = xyz[fresh, :2]
+        self._next_position[ids[fresh]] = xyz[fresh, : self._dims]
         self._next_airborne[ids[fresh]] = xyz[fresh, 2] > 0.0
         self.round.take(ids)
         self._complete_if_answered()
+
+    def _reachable(self, ids: np.ndarray, xyz: np.ndarray) -> bool:
+        """Whether each pose is one the drone can have flown to in a tick:
+        within v / f across; in the plane at flight altitude or 0; in 3D not
+        below the ground and within v / f of its height unless it takes off
+        or lands (the 3D crossing lands where it is, a take-off starts at the
+        ground clearance)."""
+        before = self.world.position[ids]
+        gap = xyz[:, :2] - before[:, :2]
+        across = gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1] <= self._reach * self._reach
+        if self._dims == 2:
+            return bool(np.all(across) and np.isin(xyz[:, 2], (0.0, self._altitude)).all())
+        climb = np.abs(xyz[:, 2] - before[:, 2]) <= self._reach
+        flew = (xyz[:, 2] > 0.0) & self.world.airborne[ids]
+        return bool(np.all(across & (xyz[:, 2] >= 0.0) & (climb | ~flew)))
 
     def _on_phase(self, msg: DiagnosticArray) -> None:
         phase = read_phase(msg)

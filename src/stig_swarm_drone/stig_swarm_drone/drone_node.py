@@ -27,8 +27,10 @@ from stig_interfaces_py.conversions import (
     cloud_message,
     decode_stencil,
     nanoseconds_tick,
+    pose_altitude,
     tick_stamp,
 )
+from stig_interfaces_py.layout import stencil_shape
 from stig_interfaces_py.lockstep import Collect, LockstepSettings
 from stig_interfaces_py.process import LEAN_NODE
 from stig_interfaces_py.readiness import HOST, Announcement
@@ -38,22 +40,26 @@ from stig_swarm_drone.drones import DroneGroup
 class DroneNode(Node):
     """One drone's messaging: its signal in; its host answers."""
 
-    def __init__(self, host: "Host", row: int, drone_id: int, freq: float, **node_kwargs):
+    def __init__(
+        self, host: "Host", row: int, drone_id: int, freq: float, dims: int, **node_kwargs
+    ):
         super().__init__(
             "drone", namespace=topics.drone_namespace(drone_id), **LEAN_NODE, **node_kwargs
         )
         self._host = host
         self._row = row
         self._freq = freq
+        self._dims = dims
         self.signal = self.create_subscription(
             Image, topics.SIGNAL, self._on_signal, qos.LOCKSTEP, raw=True
         )
 
     def _on_signal(self, raw: bytes) -> None:
-        decoded = decode_stencil(raw)
+        decoded = decode_stencil(raw, self._dims)
         if decoded is None:
             self.get_logger().error(
-                "rejected malformed signal (non-finite, negative, or not a 3x3 64FC1 Image)",
+                "rejected malformed signal (non-finite, negative, or not the stencil's 64FC1 "
+                "Image)",
                 throttle_duration_sec=1.0,
             )
             return
@@ -66,22 +72,23 @@ class PoseAnswers:
     one point (x, y, z, drone) per drone it stepped, its pose one period
     later. A drone asked again gets its answer again, alone."""
 
-    def __init__(self, node: Node, ids: np.ndarray, freq: float):
+    def __init__(self, node: Node, ids: np.ndarray, freq: float, flight_altitude: float):
         self.publisher = node.create_publisher(PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
         self._freq = freq
+        self._flight_altitude = flight_altitude
         self.tick = np.full(len(ids), -1)  # each drone's last answered tick
         self._poses = np.zeros(len(ids), dtype=POSE_POINT)
         self._poses["drone"] = ids
 
     def publish(
-        self, tick: int, rows: np.ndarray, position: np.ndarray, altitude: np.ndarray
+        self, tick: int, rows: np.ndarray, position: np.ndarray, airborne: np.ndarray
     ) -> None:
-        """Answers tick `tick` for the drones at `rows`: (k, 2) positions, (k,) altitudes."""
+        """Answers tick `tick` for the drones at `rows`: (k, D) positions, (k,) airborne."""
         poses = self._poses
         poses["x"][rows], poses["y"][rows], poses["z"][rows] = (
             position[:, 0],
             position[:, 1],
-            altitude,
+            pose_altitude(position, airborne, self._flight_altitude),
         )
         self.tick[rows] = tick
         self.publisher.publish(cloud_message(poses[rows], tick_stamp(tick + 1, self._freq)))
@@ -111,13 +118,15 @@ class Host:
         self.altitude = config["swarm"]["altitude"]
         self.tick = 0  # the tick being worked on
         self.dropped = np.zeros(len(ids), dtype=bool)
+        dims = config["dimensions"]
         self.nodes = [
-            DroneNode(self, row, int(i), self.freq, **node_kwargs) for row, i in enumerate(ids)
+            DroneNode(self, row, int(i), self.freq, dims, **node_kwargs)
+            for row, i in enumerate(ids)
         ]
         self.host_node = Node(topics.host_node_name(ids[0], ids[-1]), **node_kwargs)
-        self.answers = PoseAnswers(self.host_node, ids, self.freq)
+        self.answers = PoseAnswers(self.host_node, ids, self.freq, self.altitude)
         self.signals = Collect(len(ids), LockstepSettings.from_config(config).hold_up_s)
-        self._samples = np.zeros((len(ids), 3, 3))
+        self._samples = np.zeros((len(ids), *stencil_shape(dims)))
         self.ready = Announcement(self.host_node, HOST, self.matched, drones=ids)
         self._plan()
 
@@ -188,9 +197,6 @@ class DroneHost(Host):
         rows = np.flatnonzero(self.waiting_for)
         self.drones.step(self._samples[rows], rows)
         self.answers.publish(
-            self.tick,
-            rows,
-            self.drones.position[rows],
-            np.where(self.drones.airborne[rows], self.altitude, 0.0),
+            self.tick, rows, self.drones.position[rows], self.drones.airborne[rows]
         )
         self._next_tick()

@@ -3,7 +3,7 @@ whole swarm in the in-process engine. Pure numpy; no rclpy."""
 
 import numpy as np
 
-from stig_interfaces_py.config import max_step
+from stig_interfaces_py.config import ground_clearance, max_step
 from stig_interfaces_py.layout import initial_layout
 from stig_swarm_drone.avoidance import Stigmergy, steering
 from stig_swarm_drone.controller import ControllerGains, acceleration_coefficient, within
@@ -20,7 +20,9 @@ class DroneGroup:
     A drone flies until it comes within `arrival_tolerance` of its goal, then
     lands there: it stops moving and stops emitting. `steer` is the
     collision-avoidance method (stig_swarm_drone.avoidance; stigmergic if
-    None).
+    None). Positions are (n, 2) in the plane or (n, 3) in 3D; in 3D a drone
+    in the air keeps its centre `ground_clearance` above the ground, and one
+    that lands is on it, z = 0.
     """
 
     def __init__(
@@ -34,11 +36,13 @@ class DroneGroup:
         u: float,
         stochastic_seed: int | None,
         steer=None,
+        ground_clearance: float = 0.0,
     ):
         self.ids = np.asarray(ids, dtype=np.int64)
-        self.position = np.array(start, dtype=np.float64).reshape(-1, 2)
+        self.position = np.array(start, dtype=np.float64).reshape(len(self.ids), -1)
         self.previous = self.position.copy()
-        self.goal = np.array(goal, dtype=np.float64).reshape(-1, 2)
+        self.goal = np.array(goal, dtype=np.float64).reshape(len(self.ids), -1)
+        self.ground_clearance = ground_clearance
         self.airborne = np.ones(len(self.ids), dtype=bool)
         self.gains = gains
         self.max_step = max_step
@@ -68,6 +72,7 @@ class DroneGroup:
             config["swarm"]["u"],
             stochastic_seed(config),
             steering(config),
+            ground_clearance(config),
         )
 
     def step(self, samples: np.ndarray, rows: np.ndarray | None = None) -> None:
@@ -77,6 +82,8 @@ class DroneGroup:
         every = slice(None) if rows is None else rows
         new = self.move(samples, rows)
         self.airborne[every] = ~within(new, self.goal[every], self.arrival_tolerance)
+        if self.position.shape[1] == 3:
+            self.touch_down(~self.airborne)
 
     def move(self, samples: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """One control step (paper eqs. 1-5) of drones `rows` toward their
@@ -91,6 +98,12 @@ class DroneGroup:
             )
         position = self.position[every]
         new = self.steer(position, self.previous[every], self.goal[every], samples, phi)
+        if new.shape[1] == 3:
+            new[:, 2] = np.maximum(new[:, 2], self.ground_clearance)
         self.previous[every] = position
         self.position[every] = new
         return new
+
+    def touch_down(self, landed: np.ndarray) -> None:
+        """In 3D, the drones `landed` (a mask) are on the ground."""
+        self.position[landed, 2] = 0.0

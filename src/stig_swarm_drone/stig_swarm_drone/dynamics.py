@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stig_swarm_drone.controller import squared_length
+
 
 @dataclass(frozen=True)
 class PointMass:
@@ -31,7 +33,7 @@ class PointMass:
         change = (commanded - position) / self.period_s - velocity
         change *= 1.0 - math.exp(-self.period_s / self.time_constant_s)
         cap = self.max_acceleration_m_s2 * self.period_s
-        length = np.sqrt(change[..., 0] * change[..., 0] + change[..., 1] * change[..., 1])
+        length = np.sqrt(squared_length(change))
         change *= (cap / np.maximum(length, cap))[..., None]
         return position + (velocity + change) * self.period_s
 

@@ -20,11 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stig_interfaces_py.config import max_step
-from stig_interfaces_py.layout import mission_places, spread_points
+from stig_interfaces_py.config import ground_clearance, max_step
+from stig_interfaces_py.layout import cruise_altitudes, in_space, mission_places, spread_points
 from stig_interfaces_py.records import DroneReports, Mode, Phase
 from stig_swarm_drone.avoidance import steering
-from stig_swarm_drone.controller import ControllerGains, within
+from stig_swarm_drone.controller import ControllerGains, squared_length, within
 from stig_swarm_drone.drones import DroneGroup, stochastic_seed
 
 
@@ -61,9 +61,17 @@ class MissionDrones(DroneGroup):
     `arrival_tolerance` is how close to a slot counts as there (refill,
     charge, land). Drones start docked: on the ground, empty, fully charged.
 
-    Per-drone places, (n, 2) m: `dock` (docking and charging slot), `reservoir`
+    Per-drone places, (n, D) m: `dock` (docking and charging slot), `reservoir`
     (water slot), `waiting` (hover point) and `recruit_offset` (the drone's
     place around the swarm best when it joins a fire found by another).
+
+    In 3D each drone cruises at its own altitude (`cruise`, layout.cruise_altitudes):
+    its hover point, patrol points and fires are at that height, its slots
+    on the ground. It takes off to its ground clearance and climbs; it
+    touches down (z = 0) once within the slot tolerance of its slot. The
+    fire is read and water poured on the ground under it; reports and the
+    swarm best stay (x, y), and a drone flies to the swarm best at its own
+    altitude.
     """
 
     def __init__(
@@ -81,15 +89,28 @@ class MissionDrones(DroneGroup):
         u: float,
         stochastic_seed: int | None,
         steer=None,
+        ground_clearance: float = 0.0,
+        cruise=None,
     ):
         super().__init__(
-            ids, dock, dock, gains, max_step, slot_tolerance, u, stochastic_seed, steer
+            ids,
+            dock,
+            dock,
+            gains,
+            max_step,
+            slot_tolerance,
+            u,
+            stochastic_seed,
+            steer,
+            ground_clearance,
         )
         self.rules = rules
-        self.dock, self.reservoir, self.waiting = (
-            np.array(p, dtype=np.float64).reshape(-1, 2) for p in (dock, reservoir, waiting)
+        n = len(self.ids)
+        self.dock, self.reservoir, self.waiting, self.recruit_offset = (
+            np.array(p, dtype=np.float64).reshape(n, -1)
+            for p in (dock, reservoir, waiting, recruit_offset)
         )
-        self.recruit_offset = np.array(recruit_offset, dtype=np.float64).reshape(-1, 2)
+        self.cruise = None if cruise is None else np.array(cruise, dtype=np.float64)
         self.patrol = patrol
         n = len(self.ids)
         self.airborne[:] = False
@@ -112,8 +133,12 @@ class MissionDrones(DroneGroup):
     @classmethod
     def from_config(cls, config: dict, ids) -> "MissionDrones":
         ids = np.asarray(ids, dtype=np.int64)
-        mission = config["mission"]
+        mission, dims = config["mission"], config["dimensions"]
         places = {name: points[ids] for name, points in mission_places(config).items()}
+        cruise = cruise_altitudes(config)[ids] if dims == 3 else None
+        for name, z in (("dock", 0.0), ("reservoir", 0.0), ("waiting", cruise)):
+            places[name] = in_space(places[name], z, dims)
+        places["recruit_offset"] = in_space(places["recruit_offset"], 0.0, dims)
         rules = MissionRules(
             water_capacity_kg=mission["water_capacity_kg"],
             pour_rate_kg_s=mission["pour_rate_kg_s"],
@@ -147,6 +172,8 @@ class MissionDrones(DroneGroup):
             config["swarm"]["u"],
             stochastic_seed(config),
             steering(config),
+            ground_clearance(config),
+            cruise,
         )
 
     def step(self, samples: np.ndarray, rows: np.ndarray | None = None) -> None:
@@ -155,7 +182,7 @@ class MissionDrones(DroneGroup):
         every = slice(None) if rows is None else rows
         before = self.position[every].copy()
         gap = self.move(samples, rows) - before
-        flown = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
+        flown = np.sqrt(squared_length(gap))
         self.battery_m[every] -= flown
         self.distance_m[every] += flown
 
@@ -229,6 +256,9 @@ class MissionDrones(DroneGroup):
         new_mode = np.where(free, wanted, new_mode)
 
         airborne = (self.airborne & ~touch_down) | takes_off
+        if self.cruise is not None:
+            self.touch_down(touch_down)
+            self.position[takes_off, 2] = self.ground_clearance
         # A drone that touches down or takes off starts still.
         still = on_ground | takes_off
         self.previous[still] = self.position[still]
@@ -237,7 +267,7 @@ class MissionDrones(DroneGroup):
         self.patrol_round += (new_mode == Mode.SEARCH) & within(
             self.position, self.patrol_point(), r.pour_radius_m
         )
-        swarm_best_position = np.asarray(swarm_best_position, dtype=np.float64)
+        swarm_best_position = self._at_cruise(np.asarray(swarm_best_position, dtype=np.float64))
         self.goal = self._attractor(swarm_best_position, swarm_best_temperature)
 
         # Over its target and over fire, a drone releases water at the
@@ -260,13 +290,22 @@ class MissionDrones(DroneGroup):
         self.water_drops += pour
         self.dose_kg = dose
         self.poured_kg += dose
-        return np.column_stack([self.position[pour], dose[pour]])
+        return np.column_stack([self.position[pour, :2], dose[pour]])
+
+    def _at_cruise(self, points: np.ndarray) -> np.ndarray:
+        """Plane points (a point for all, or one per drone) as each drone's
+        attractor: in 3D at its cruise altitude."""
+        if self.cruise is None:
+            return points
+        return in_space(np.broadcast_to(points, (len(self.ids), 2)), self.cruise, 3)
 
     def patrol_point(self) -> np.ndarray:
         """Each drone's current point of the patrol pattern."""
         p = self.patrol
-        return spread_points(
-            self.ids + self.patrol_round * p.swarm_size, p.seed, p.domain_size, p.margin
+        return self._at_cruise(
+            spread_points(
+                self.ids + self.patrol_round * p.swarm_size, p.seed, p.domain_size, p.margin
+            )
         )
 
     def _attractor(
@@ -328,8 +367,8 @@ class MissionDrones(DroneGroup):
             self.airborne.copy(),
             self.battery_m / self.rules.battery_range_m,
             self.water_kg.copy(),
-            self.position.copy(),
-            self.best_position.copy(),
+            self.position[:, :2].copy(),
+            self.best_position[:, :2].copy(),
             self.best_temperature.copy(),
             self.temperature >= self.rules.fire_k,
             self.distance_m.copy(),

@@ -33,6 +33,7 @@ from stig_interfaces_py.conversions import (
     POSE_POINT,
     cloud_message,
     nanoseconds_tick,
+    pose_altitude,
     read_command,
     read_readings,
     table_message,
@@ -140,7 +141,7 @@ class MissionHost(Host):
         d = self.drones
         poses = np.zeros(len(d.ids), dtype=POSE_POINT)
         poses["drone"], poses["x"], poses["y"] = d.ids, d.position[:, 0], d.position[:, 1]
-        poses["z"] = np.where(d.airborne, self.altitude, 0.0)
+        poses["z"] = pose_altitude(d.position, d.airborne, self.altitude)
         self._probe = cloud_message(poses, tick_stamp(self.tick + 1, self.freq))
         self._probes_pub.publish(self._probe)
 
@@ -155,9 +156,7 @@ class MissionHost(Host):
             float(command["swarm_best_k"]),
         )
         live = np.flatnonzero(~self.dropped)
-        self.answers.publish(
-            k, live, d.position[live], np.where(d.airborne[live], self.altitude, 0.0)
-        )
+        self.answers.publish(k, live, d.position[live], d.airborne[live])
         rows = d.reports().rows(d.ids, k, d.dose_kg)
         self._reports = table_message(rows[live])
         self._reports_pub.publish(self._reports)

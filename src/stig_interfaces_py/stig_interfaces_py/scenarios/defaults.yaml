@@ -7,7 +7,8 @@ speed: 10.0             # m/s, cruise speed v (paper Table 1, row 2)
 freq: 30.0              # Hz, signal sampling and control frequency f (paper Table 1)
 max_sim_time: 300.0     # s, the run stops here if it has not finished
 seed: 0                 # seeds the start jitter, and U when swarm.stochastic is true
-domain_size: 100.0      # m, side of the square domain (paper section 3)
+domain_size: 100.0      # m, side of the square domain (paper section 3); in 3D, of the cube
+dimensions: 2           # 2: the paper's plane, drones at one flight altitude reading a 3 x 3 stencil; 3: drones in a volume reading a 3 x 3 x 3 stencil (the paper's future work)
 
 swarm:
   inertia: 0.7          # w; the paper gives none: 0.7 gives a damped, smooth approach (phi in the oscillatory band)
@@ -19,6 +20,7 @@ swarm:
   stencil_dx: 0.1       # m, stencil spacing: well below the inter-drone spacing, so the stencil samples the local gradient
   collision_distance: 0.5  # m, centre distance at which two drones of 0.25 m radius touch
   altitude: 10.0        # m, flight altitude; a landed drone is at altitude 0
+  altitude_band_m: 10.0 # m, (dimensions: 3, mission) the drones' cruise altitudes spread over altitude +- band / 2: 5-15 m, above the flames' plume and below 120 m rules
   avoidance: stigmergy  # collision avoidance: stigmergy (the paper's); none (p* = p) or orca (baselines, in-process engine only)
 
 # What a drone reads of the field (the paper's future work: uncertainty). The
