@@ -206,7 +206,7 @@ AXES = {
         "sampling frequency over speed f/v (1/m)",
         "space",
         "noise_db",
-        "{:g} dB noise",
+        "{:g} dB noise (above 0, own signal filtered out)",
         "noise_db",
     ),
 }
