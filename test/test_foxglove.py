@@ -213,3 +213,39 @@ def test_a_live_view_that_dies_leaves_the_run_going(reaped, tmp_path):
     assert f"the live view exited with status -{signal.SIGKILL}" in stderr
     results = json.loads((tmp_path / "run" / "results.json").read_text())
     assert results["completed"] or results["sim_time_s"] == 30.0
+
+
+def test_a_3d_mission_live_shows_every_drones_height(reaped, tmp_path):
+    port = free_port()
+    proc = spawn(
+        reaped,
+        tmp_path / "run",
+        *("-n", str(DRONES), "--max-sim-time", "600", "--processes", "1", "--dimensions", "3"),
+        *("--foxglove", str(port)),
+    )
+    with connected(proc, port) as ws:
+        poses, deadline = None, time.monotonic() + BOUND_S
+        while poses is None:
+            assert time.monotonic() < deadline, "/swarm/poses was never advertised"
+            message = ws.recv(timeout=BOUND_S)
+            if isinstance(message, str) and json.loads(message)["op"] == "advertise":
+                found = [
+                    c for c in json.loads(message)["channels"] if c["topic"] == "/swarm/poses"
+                ]
+                poses = found[0] if found else None
+        ws.send(
+            json.dumps({"op": "subscribe", "subscriptions": [{"id": 0, "channelId": poses["id"]}]})
+        )
+        schema = Schema(
+            id=1, name=poses["schemaName"], encoding="ros2msg", data=poses["schema"].encode()
+        )
+        decoder = DecoderFactory().decoder_for("cdr", schema)
+        heights = set()
+        while not any(0.0 < z < 10.0 for z in heights):  # taking off or cruising low
+            assert time.monotonic() < deadline, f"only heights {sorted(heights)[:5]}"
+            message = ws.recv(timeout=BOUND_S)
+            if isinstance(message, bytes) and message[0] == MESSAGE_DATA:
+                heights |= {round(p.position.z, 3) for p in decoder(message[13:]).poses}
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=BOUND_S)
+    assert proc.returncode == 128 + signal.SIGINT, stderr

@@ -103,6 +103,8 @@ class LiveView(Node):
         }
         self._rows = np.zeros(self.drones, dtype=REPORT)  # each drone's newest state
         self._rows["tick"] = -1
+        # In 3D each drone's height, from the world's poses (the reports are (x, y)).
+        self._height = np.zeros(self.drones) if config["dimensions"] == 3 else None
         self._reports_tick = -1  # the newest tick the rows hold
         self._bound = 3.0 * config["domain_size"]
         self._sent_tick = -1
@@ -118,7 +120,7 @@ class LiveView(Node):
                 lambda msg: self._take(read_reports(msg)),
                 qos.lockstep_gather(self.drones),
             )
-        else:
+        if not self.mission or self._height is not None:
             self.create_subscription(
                 PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(self.drones)
             )
@@ -146,6 +148,10 @@ class LiveView(Node):
         if poses is None:
             return
         stamp, ids, xyz = poses
+        if self._height is not None:
+            self._height[ids] = xyz[:, 2]
+        if self.mission:
+            return  # the reports say the rest
         rows = np.zeros(len(ids), dtype=REPORT)
         rows["drone"], rows["x"], rows["y"] = ids, xyz[:, 0], xyz[:, 1]
         rows["airborne"] = xyz[:, 2] > 0.0
@@ -185,7 +191,9 @@ class LiveView(Node):
             return
         self._sent_tick = self._reports_tick
         rows, capacity = self._rows, self.config["mission"]["water_capacity_kg"]
-        position = np.column_stack([rows["x"], rows["y"]])
+        position = np.column_stack(
+            [rows["x"], rows["y"]] + ([] if self._height is None else [self._height])
+        )
         airborne = rows["airborne"] > 0.5
         self._log(topics.SWARM_POSES, self.streams.poses(sim_ns, position), sim_ns)
         markers = (
