@@ -42,7 +42,6 @@ from stig_interfaces_py.readiness import WORLD, Announcement, Roster
 from stig_signal_world.field import load_kernel
 from stig_signal_world.world import SignalWorld
 
-PUBLISH_CHUNKS = 4
 WATCHDOG_PERIOD_S = 0.05
 # A drone moves at most v / f in a tick; an answer farther from where the
 # world last saw it cannot be the drone's (the factor covers rounding).
@@ -144,34 +143,26 @@ class WorldNode(Node):
 
     # -- the lockstep -----------------------------------------------------
     def _ask(self) -> None:
-        """Publishes tick k's samples to every flying drone.
+        """Publishes tick k's samples to every flying drone, in drone order.
 
-        The samples go out in chunks, each published as soon as it is
-        computed, in an order that visits every host's drone range early, so
-        the hosts work while the world still computes and publishes. Each
-        point's field is summed over the same emitters in the same order as in
-        one call, so chunking changes no bit.
+        In drone order, each host's signals go out back to back. Fast DDS
+        wakes a shared-memory port's listener only when it waits on an empty
+        queue, and a wake costs the writer more than the rest of a publish
+        on the machines measured (sem_post in the port's push: about half the
+        world's time when the signals went out spread over the hosts); back
+        to back, most signals find the listener still busy with the one
+        before.
         """
         flying = self.world.flying
         asked = np.flatnonzero(~self.world.lost) if self.mission else flying
         if self._finish_if_over(asked):
             return
         stamp = tick_nanoseconds(self.world.tick, self.freq)
-        emitters = self.world.position[flying]
-        order = asked[self._spread_order(len(asked))]
-        for chunk in np.array_split(order, min(PUBLISH_CHUNKS, len(order))):
-            samples = self.world.samples_at(chunk, emitters)
-            for row, i in enumerate(chunk.tolist()):
-                self._signals[i] = encode_stencil(samples[row], stamp)
-                self._signal_pubs[i].publish(self._signals[i])
+        samples = self.world.samples_at(asked, self.world.position[flying])
+        for row, i in enumerate(asked.tolist()):
+            self._signals[i] = encode_stencil(samples[row], stamp)
+            self._signal_pubs[i].publish(self._signals[i])
         self.round.start(asked)  # once all are out: answers run only after this callback
-
-    @staticmethod
-    def _spread_order(n: int) -> np.ndarray:
-        """0, s, 2s, ..., 1, 1 + s, ...: with stride s = ceil(n / 8), the first
-        messages reach every one of up to 8 contiguous drone ranges."""
-        stride = -(-n // 8)
-        return np.argsort(np.arange(n) % stride, kind="stable")
 
     def _reject(self, why: str) -> None:
         self.rejected += 1
