@@ -16,7 +16,7 @@ from stig_interfaces_py.process import declare_run_parameters, run_node_process
 def run(process, args, config) -> dict:
     node = process.add(FireNode(config))
     declare_run_parameters(node, config, args.config)
-    process.spin(until=lambda: node.done, after_each=node.ready.poll)
+    process.spin(until=lambda: node.done, between_spins=node.ready.poll)
     return {**node.results, "tick": node.poured_tick}
 
 

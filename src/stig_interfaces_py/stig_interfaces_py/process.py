@@ -27,6 +27,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 from rclpy.utilities import remove_ros_args
 
 from stig_interfaces_py.config import ScenarioError, load_config
@@ -36,6 +37,9 @@ CPUS_VARIABLE = "STIG_SWARM_CPUS"
 # Set by the spawner: its pid; a child whose parent is no longer that process exits.
 PARENT_VARIABLE = "STIG_SWARM_PARENT_PID"
 _PR_SET_PDEATHSIG = 1
+# How long the executor runs callbacks before NodeProcess.spin checks `until`
+# and runs `between_spins`.
+SPIN_PERIOD_S = 0.01
 
 
 class UsageError(ValueError):
@@ -47,27 +51,33 @@ class NodeProcess:
         self.executor = executor
         self.nodes = []
         self.interrupted = False
+        self._never = Future()  # bounds each spin by its timeout alone
 
     def add(self, node):
         self.nodes.append(node)
         self.executor.add_node(node)
         return node
 
-    def spin(self, until=lambda: False, after_each=lambda: None) -> None:
+    def spin(self, until=lambda: False, between_spins=lambda: None) -> None:
         """Runs callbacks until `until()` holds or SIGINT/SIGTERM arrives;
-        `after_each()` runs after every callback and every idle 0.01 s. The
-        process first keeps to the CPUs in CPUS_VARIABLE, if the spawner set it.
+        `between_spins()` runs after every SPIN_PERIOD_S of callbacks or
+        idling. The process first keeps to the CPUs in CPUS_VARIABLE, if the
+        spawner set it.
 
-        Bounded spin_once calls return often enough for Python's signal
-        handlers to run; EventsExecutor.spin() (rclpy 7.1.6) busy-loops without
-        running callbacks, and does not return on rclpy's own handlers.
+        The executor runs the callbacks that come within a period back to
+        back (spin_until_future_complete on a future that nothing completes):
+        a spin_once per callback returned to Python, checked the context and
+        polled the process for every message. Bounded calls return often
+        enough for Python's signal handlers to run; EventsExecutor.spin()
+        (rclpy 7.1.6) busy-loops without running callbacks, and does not
+        return on rclpy's own handlers.
         """
         cpus = os.environ.get(CPUS_VARIABLE)
         if cpus:
             os.sched_setaffinity(0, {int(cpu) for cpu in cpus.split(",")})
         while not self.interrupted and not until():
-            self.executor.spin_once(timeout_sec=0.01)
-            after_each()
+            self.executor.spin_until_future_complete(self._never, timeout_sec=SPIN_PERIOD_S)
+            between_spins()
 
 
 def _die_with_parent() -> None:

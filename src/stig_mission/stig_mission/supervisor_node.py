@@ -323,7 +323,7 @@ def run(process, args, config) -> dict:
             last_check[0] = time.monotonic()
             node.check_writers()
 
-    process.spin(until=lambda: node.done, after_each=check_writers)
+    process.spin(until=lambda: node.done, between_spins=check_writers)
     if args.snapshots:
         node.record.save(args.snapshots)
     return node.results()

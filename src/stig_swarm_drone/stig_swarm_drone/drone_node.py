@@ -154,7 +154,7 @@ class Host:
         raise NotImplementedError
 
     def poll(self) -> None:
-        """Between callbacks: the readiness announcement; dropping drones that hold a tick up."""
+        """Between spins: the readiness announcement; dropping drones that hold a tick up."""
         self.ready.poll()
         if not self.missing or not self.signals.late():
             return

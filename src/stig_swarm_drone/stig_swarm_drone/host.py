@@ -43,7 +43,7 @@ def run(process, args, config) -> dict:
     declare_run_parameters(
         host.host_node, config, args.config, drone_range=drone_range_text(args.drones)
     )
-    process.spin(after_each=host.poll)
+    process.spin(between_spins=host.poll)
     return {
         "drones": drone_range_text(args.drones),
         "dropped": host.drones.ids[host.dropped].tolist(),
