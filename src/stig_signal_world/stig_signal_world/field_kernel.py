@@ -2,10 +2,10 @@
 (field.sample_stencil_numpy), bit for bit, 5-8x faster at N = 1000.
 
 Bit-identity needs the same operations in the same order. Per pair it is
-the reference's: (x - x_m)^2 + (y - y_m)^2 (+ (z - z_m)^2 in 3D; a plane
-stencil is one layer at z = 0 over emitters at z = 0, and adding 0.0 is
-exact), the saturation max, one division (no fused multiply-add: numba
-contracts nothing without fastmath).
+the reference's: (x - x_m)^2 + (y - y_m)^2 (+ (z - z_m)^2 in 3D: one body
+compiled twice, the plane's one layer without the z term), the saturation
+max, one division (no fused multiply-add: numba contracts nothing without
+fastmath).
 Per point, the sum over emitters is numpy's pairwise summation of float64
 (numpy/_core/src/umath/loops_utils.h.src): blocks of at most 128 terms,
 each summed in 8 interleaved partial sums, joined by a binary tree whose
@@ -54,16 +54,32 @@ def summation_tree(count: int) -> np.ndarray:
 
 
 @njit(inline="always", error_model="numpy")
-def _term(dx, dy, dz, r_ref2, half_exponent):
-    """One emitter's field at one point: (r_ref^2 / max(d^2, r_ref^2))^(n / 2)."""
-    value = r_ref2 / max(dx * dx + dy * dy + dz * dz, r_ref2)
+def _term(dx, dy, dz, r_ref2, half_exponent, volume):
+    """One emitter's field at one point: (r_ref^2 / max(d^2, r_ref^2))^(n / 2);
+    dz counts only in a volume."""
+    distance2 = dx * dx + dy * dy
+    if volume:
+        distance2 += dz * dz
+    value = r_ref2 / max(distance2, r_ref2)
     return value if half_exponent == 1.0 else value**half_exponent
 
 
-@njit(cache=True, error_model="numpy", nogil=True, boundscheck=False)
+@njit(inline="always", error_model="numpy", boundscheck=False)
 def _stencil_sums(
-    column_x, row_y, layer_z, emitter_x, emitter_y, emitter_z, r_ref2, half_exponent, tree, out
+    column_x,
+    row_y,
+    layer_z,
+    emitter_x,
+    emitter_y,
+    emitter_z,
+    r_ref2,
+    half_exponent,
+    tree,
+    out,
+    volume,
 ):
+    """The kernel's one body; `volume` is a constant in each of its two
+    compiled forms, so the plane's has no z term at all."""
     n = column_x.shape[0]
     partial = np.empty((PARTIAL_SUMS, BATCH))
     stack = np.empty((_STACK, BATCH))
@@ -102,7 +118,12 @@ def _stencil_sums(
                             lane = partial[j]
                             for i in range(b):
                                 value = _term(
-                                    px[i] - ex, py[i] - ey, pz[i] - ez, r_ref2, half_exponent
+                                    px[i] - ex,
+                                    py[i] - ey,
+                                    pz[i] - ez,
+                                    r_ref2,
+                                    half_exponent,
+                                    volume,
                                 )
                                 lane[i] = value if k == start else lane[i] + value
                     for i in range(b):
@@ -115,12 +136,22 @@ def _stencil_sums(
                     ez = emitter_z[k]
                     for i in range(b):
                         block[i] += _term(
-                            px[i] - ex, py[i] - ey, pz[i] - ez, r_ref2, half_exponent
+                            px[i] - ex, py[i] - ey, pz[i] - ez, r_ref2, half_exponent, volume
                         )
                 top += 1
             for i in range(b):
                 # numpy's reduction adds the tree's sum to its identity, 0.0.
                 out[first + i, layer, row, col] = 0.0 + stack[0, i]
+
+
+@njit(cache=True, error_model="numpy", nogil=True, boundscheck=False)
+def _plane_sums(column_x, row_y, layer_z, ex, ey, ez, r_ref2, half_exponent, tree, out):
+    _stencil_sums(column_x, row_y, layer_z, ex, ey, ez, r_ref2, half_exponent, tree, out, False)
+
+
+@njit(cache=True, error_model="numpy", nogil=True, boundscheck=False)
+def _volume_sums(column_x, row_y, layer_z, ex, ey, ez, r_ref2, half_exponent, tree, out):
+    _stencil_sums(column_x, row_y, layer_z, ex, ey, ez, r_ref2, half_exponent, tree, out, True)
 
 
 def stencil_sums(
@@ -136,7 +167,7 @@ def stencil_sums(
     at layer_z (N, L)."""
     out = np.zeros((len(column_x), layer_z.shape[1], 3, 3))
     if len(emitters) and len(column_x):
-        _stencil_sums(
+        (_plane_sums if layer_z.shape[1] == 1 else _volume_sums)(
             np.ascontiguousarray(column_x),
             np.ascontiguousarray(row_y),
             np.ascontiguousarray(layer_z),
@@ -155,4 +186,7 @@ def load_kernel() -> None:
     """Loads the kernel from numba's cache (about 0.5 s; a few s the first
     time, when it compiles) now rather than at its first use: a run calls it
     before its clock starts, so no tick and no timing carries it."""
-    stencil_sums(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 1)), np.zeros((1, 3)), 1.0)
+    for layers in (1, 3):
+        stencil_sums(
+            np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, layers)), np.zeros((1, 3)), 1.0
+        )
