@@ -7,7 +7,7 @@ the points of its stencil: in the plane (the paper's) its own position and its
 eight neighbours at spacing dx, a 3 x 3 grid; in 3D (dimensions: 3) the
 3 x 3 x 3 cube of those grids one dx above, at and below the drone. One call
 serves one drone or all of them, in either dimension: positions are (N, 2)
-or (N, 3), samples (N, 3, 3) or (N, 3, 3, 3).
+or (N, 3), samples (N, 3, 3) or (N, 3, 3, 3) (stig_interfaces_py.layout.stencil_shape).
 
 The numpy functions here are the definition; sample_stencil, what the
 engines call, runs the compiled kernel of field_kernel, which gives their
@@ -71,11 +71,6 @@ def signal_strength(
             dist2 += gap * gap
         _accumulate(dist2, r_ref, exponent, out[start : start + block])
     return out.reshape(points.shape[:-1])
-
-
-def stencil_shape(dims: int) -> tuple[int, ...]:
-    """A drone's samples: (3, 3) in the plane, (3, 3, 3) in 3D."""
-    return (3,) * dims
 
 
 def stencil_points(positions: np.ndarray, dx: float) -> np.ndarray:
