@@ -82,8 +82,7 @@ class DroneGroup:
         every = slice(None) if rows is None else rows
         new = self.move(samples, rows)
         self.airborne[every] = ~within(new, self.goal[every], self.arrival_tolerance)
-        if self.position.shape[1] == 3:
-            self.touch_down(~self.airborne)
+        self.touch_down(~self.airborne)
 
     def move(self, samples: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """One control step (paper eqs. 1-5) of drones `rows` toward their
@@ -105,5 +104,13 @@ class DroneGroup:
         return new
 
     def touch_down(self, landed: np.ndarray) -> None:
-        """In 3D, the drones `landed` (a mask) are on the ground."""
-        self.position[landed, 2] = 0.0
+        """The drones `landed` (a mask) are on the ground: in 3D at z = 0
+        (in the plane a position has no height)."""
+        if self.position.shape[1] == 3:
+            self.position[landed, 2] = 0.0
+
+    def lift_off(self, taking_off: np.ndarray) -> None:
+        """The drones `taking_off` (a mask) leave the ground: in 3D to the
+        ground clearance."""
+        if self.position.shape[1] == 3:
+            self.position[taking_off, 2] = self.ground_clearance

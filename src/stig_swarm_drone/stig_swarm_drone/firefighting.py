@@ -256,9 +256,8 @@ class MissionDrones(DroneGroup):
         new_mode = np.where(free, wanted, new_mode)
 
         airborne = (self.airborne & ~touch_down) | takes_off
-        if self.cruise is not None:
-            self.touch_down(touch_down)
-            self.position[takes_off, 2] = self.ground_clearance
+        self.touch_down(touch_down)
+        self.lift_off(takes_off)
         # A drone that touches down or takes off starts still.
         still = on_ground | takes_off
         self.previous[still] = self.position[still]
