@@ -5,6 +5,7 @@ and reject bad reports and commands."""
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import Image, PointCloud2
 from std_msgs.msg import Float64MultiArray
 
@@ -15,9 +16,13 @@ from stig_fire_sim.model import FireModel, FireParameters
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.config import load_config
 from stig_interfaces_py.conversions import (
+    POSE_POINT,
+    cloud_message,
     command_message,
+    decode_stencil,
     encode_stencil,
     nanoseconds_tick,
+    phase_message,
     read_command,
     read_poses,
     readings_message,
@@ -188,6 +193,55 @@ def report_rows(drones=(0,), **values):
     for name, value in values.items():
         rows[name] = value
     return rows
+
+
+def test_the_world_asks_the_next_tick_before_the_phase_and_stops_where_the_supervisor_says(
+    graph, small
+):
+    """Tick k + 1 goes out as soon as tick k is answered; it completes only
+    once the supervisor's phase of tick k has come, and never if that phase
+    says the mission ended with tick k."""
+    config = {**small, "drones": 1}
+    world = graph.add(WorldNode(config, context=graph.context))
+    host = graph.node("impostor_host")
+    supervisor = graph.node("impostor_supervisor")
+    poses = host.create_publisher(PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
+    phase = supervisor.create_publisher(DiagnosticArray, topics.MISSION_PHASE, qos.PHASE)
+    asked = []  # the ticks of the signals drone 0 got
+
+    def on_signal(raw):
+        tick = nanoseconds_tick(decode_stencil(raw)[0], config["freq"])
+        asked.append(tick)
+        pose = np.zeros(1, dtype=POSE_POINT)  # docked: where the world has it, on the ground
+        pose["x"], pose["y"] = world.world.position[0]
+        poses.publish(cloud_message(pose, tick_stamp(tick + 1, config["freq"])))
+
+    signal = host.create_subscription(
+        Image, topics.drone_topic(0, topics.SIGNAL), on_signal, qos.LOCKSTEP, raw=True
+    )
+    ready = Announcement(
+        host,
+        HOST,
+        lambda: signal.get_publisher_count() > 0 and poses.get_subscription_count() > 0,
+        drones=[0],
+    )
+    graph.pollers.append(ready.poll)
+    graph.spin_until(lambda: phase.get_subscription_count() > 0, 10.0)
+
+    def say(tick, finished):
+        phase.publish(
+            phase_message(tick_stamp(tick, config["freq"]), "firefighting", 0.0, finished)
+        )
+
+    say(0, False)  # the phase the mission starts with
+    for tick in (1, 2):
+        # tick - 1 answered: tick is asked and answered before its phase came
+        graph.spin_until(lambda t=tick: world.world.tick == t and world.round.complete, 20.0)
+        assert asked[-1] == tick and world.world.tick == tick and not world.done
+        say(tick, finished=tick == 2)
+    graph.spin_until(lambda: world.done, 10.0)
+    assert world.world.tick == 2 and asked[-1] == 2  # tick 2 was asked, and never completed
+    assert world.summary()["completed"] and world.summary()["ticks"] == 2
 
 
 def test_the_supervisor_starts_only_once_the_hosts_the_fire_and_the_world_are_ready(graph, small):

@@ -30,7 +30,11 @@ ARGUMENTS = {
     "drones": ("", "swarm size N (default: the scenario's)"),
     "speed": ("", "cruise speed v, m/s (default: the scenario's)"),
     "freq": ("", "sampling and control frequency f, Hz (default: the scenario's)"),
-    "hosts": ("0", "drone host processes (0: one per 50 drones, at most one per core and 4)"),
+    "hosts": (
+        "0",
+        "drone host processes (0: one per 50 drones, at most 4 and one per CPU beside the "
+        "world's)",
+    ),
     "output": ("runs/launch", "folder for scenario.yaml and the world's trajectory.npy"),
 }
 

@@ -34,9 +34,24 @@ def host_ranges(n: int, processes: int, elsewhere: range = range(0)) -> list[ran
 
 
 def default_processes(n: int) -> int:
-    """One host per 50 drones, but no more hosts than cores (and 4): on 2
-    cores, 4 hosts ran the N = 300 crossing at 17 ticks/s and 2 hosts at 23."""
-    return max(1, min(4, os.cpu_count() or 1, -(-n // 50)))
+    """One host per 50 drones, but no more hosts than the CPUs the world
+    leaves them (cpu_split), and 4: more hosts than those CPUs only take
+    turns on them, each with its own fixed cost a tick. On 2 cores (the
+    hosts share one CPU), one host ran the N = 100 crossing 1.24-1.45x and
+    the N = 100 mission 1.28-1.53x as fast as two, and N = 300 and 1000
+    alike (interleaved runs, one session); 4 hosts ran N = 300 at 17
+    ticks/s and 2 at 23 before the world had a CPU of its own. However few
+    the CPUs, no host takes more than MAX_DRONES_PER_HOST drones."""
+    split = cpu_split()
+    by_cpus = max(1, min(4, len(split[1]) if split else 1, -(-n // 50)))
+    return max(by_cpus, -(-n // MAX_DRONES_PER_HOST))
+
+
+# A host takes its signals from one shared-memory port of 512 messages and
+# drains it about a third slower than the world fills it, so best effort
+# starts losing signals every tick past about 1500 drones a host (at N =
+# 3000 in one host, 25 repeats in 60 ticks).
+MAX_DRONES_PER_HOST = 1000
 
 
 def cpu_split() -> tuple[set[int], set[int]] | None:

@@ -71,7 +71,8 @@ def parse_args(argv):
     p.add_argument(
         "--processes",
         type=int,
-        help="drone host processes (default: one per 50 drones, at most one per core and 4)",
+        help="drone host processes (default: one per 50 drones, at most 4 and one per CPU "
+        "beside the world's)",
     )
     p.add_argument(
         "--remote-drones",

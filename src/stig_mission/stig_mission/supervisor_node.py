@@ -269,7 +269,7 @@ class SupervisorNode(Node):
         action, drones = due
         if action == "lose":
             self.get_logger().error(
-                f"drones silent for {self.settings.drone_timeout_s} s at tick {self.tick}, lost: "
+                f"drones silent for {self.round.drone_timeout_s:.3g} s at tick {self.tick}, lost: "
                 f"{drones.tolist()}"
             )
             self.core.lose(drones)

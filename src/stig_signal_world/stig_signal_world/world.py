@@ -91,13 +91,23 @@ class SignalWorld:
 
     def advance(self, new_position: np.ndarray, airborne: np.ndarray) -> int:
         """Takes every drone's position after the step; returns new collisions."""
-        new = self.collisions.update(self.position, new_position, self.airborne & ~self.lost)
+        return self.count_collisions(self.move(new_position, airborne))
+
+    def move(self, new_position: np.ndarray, airborne: np.ndarray) -> tuple:
+        """Takes every drone's position after the step, and returns the step
+        for count_collisions, which may come later (the graph's world counts
+        while the drones compute the next tick)."""
+        step = self.position, self.airborne & ~self.lost
         self.position = np.array(new_position, dtype=np.float64)
         self.airborne = np.array(airborne, dtype=bool)
         self.tick += 1
         self._digest.update(self.position.tobytes())
         self.trajectory.append(self.position)
-        return new
+        return step[0], self.position, step[1]
+
+    def count_collisions(self, step: tuple) -> int:
+        """Counts a step move returned; returns its new collisions."""
+        return self.collisions.update(*step)
 
     def lose(self, ids) -> None:
         """Removes drones that stopped answering from the field and the collision count."""

@@ -3,18 +3,20 @@
 Lockstep: for tick k the world publishes each flying drone's stencil samples
 on /drone_NNN/signal, stamped k/f, and waits until every one has answered
 with its pose at (k+1)/f (on /drone_poses, where each host answers for its
-drones together). Only then does it count collisions, publish /clock and
-move to tick k+1. The run is therefore a pure function of the scenario,
+drones together). Only then does it move to tick k+1, which it asks at
+once; it counts the step's collisions and publishes /clock while the
+drones compute. The run is therefore a pure function of the scenario,
 however the drones are spread over processes. Tick 0 starts only once every
 drone host has said that its endpoints have matched (readiness), so no first
 message is lost; a late answer is asked for again, and a drone silent for
 lockstep.drone_timeout_s is declared lost and leaves the field.
 
 On the firefighting mission every drone that is not lost gets its signal each
-tick (docked and landed drones decide too; only airborne ones emit), and a
-tick is complete only when the supervisor's /mission/phase for its end has
-come as well: the mission's end is the supervisor's to say. The world takes
-the phase and /fire/status for its progress reports only.
+tick (docked and landed drones decide too; only airborne ones emit). The
+mission's end is the supervisor's to say, on /mission/phase: the world
+asks tick k + 1 as soon as tick k is answered, and completes it only once
+the phase of tick k has come and said the mission goes on. It takes
+/fire/status for its progress reports only.
 """
 
 import time
@@ -230,20 +232,38 @@ class WorldNode(Node):
 
     def _complete_if_answered(self) -> None:
         """Completes the tick once every drone answered and, on the mission,
-        the supervisor decided the tick's phase."""
-        if not self.round.complete or self.done:
+        the supervisor's phase of the tick before has come, and asks the
+        next one at once: the step's collisions, /clock and the progress
+        report come while the drones compute it.
+
+        On the mission the world asks tick k + 1 before the supervisor's
+        phase of tick k has come, so that the supervisor's decision and the
+        next tick's signals, moves and fire readings run side by side. The
+        answers to it cannot come before that phase in any case (a host
+        answers only with the command of tick k + 1, which the supervisor
+        sends after the phase); if the phase says the mission ended with
+        tick k, the world stops there and tick k + 1 never completes."""
+        if self.done or (self.mission and self._phase_tick < self.world.tick):
             return
-        if self.mission and self._phase_tick < self.world.tick + 1:
+        if self._mission_over():
+            self.stop()
+            return
+        if not self.round.complete:
             return
         self.round.close()
-        self.world.advance(self._next_position, self._next_airborne)
+        step = self.world.move(self._next_position, self._next_airborne)
+        if not self.real_time and not self._mission_over():
+            self._ask()
+        self.world.count_collisions(step)
         self._publish_clock()
         if self.on_progress is not None:
             self.on_progress(self)
-        if self._mission_finished:
+        if self._mission_over():
             self.stop()
-        elif not self.real_time:
-            self._ask()
+
+    def _mission_over(self) -> bool:
+        """Whether the supervisor said the mission ended with the tick just completed."""
+        return self._mission_finished and self.world.tick >= self._phase_tick
 
     def _on_pace(self) -> None:
         if self._loop_started is not None and not self.round.open and not self.done:
@@ -261,7 +281,7 @@ class WorldNode(Node):
         action, drones = due
         if action == "lose":
             self.get_logger().error(
-                f"drones silent for {self.settings.drone_timeout_s} s at tick {self.world.tick}, "
+                f"drones silent for {self.round.drone_timeout_s:.3g} s at tick {self.world.tick}, "
                 f"lost: {drones.tolist()}"
             )
             self.world.lose(drones)

@@ -125,7 +125,7 @@ class Host:
         ]
         self.host_node = Node(topics.host_node_name(ids[0], ids[-1]), **node_kwargs)
         self.answers = PoseAnswers(self.host_node, ids, self.freq, self.altitude)
-        self.signals = Collect(len(ids), LockstepSettings.from_config(config).hold_up_s)
+        self.signals = Collect(len(ids), LockstepSettings.from_config(config))
         self._samples = np.zeros((len(ids), *stencil_shape(dims)))
         self.ready = Announcement(self.host_node, HOST, self.matched, drones=ids)
         self._plan()
@@ -171,7 +171,7 @@ class Host:
         self.dropped |= holding
         self.host_node.get_logger().error(
             f"drones {self.drones.ids[holding].tolist()} have had no signal for tick {self.tick} "
-            f"{self.signals.hold_up_s} s after the others; this host drops them"
+            f"{self.signals.hold_up_s:.3g} s after the others; this host drops them"
         )
         self._plan()
         self.advance()

@@ -104,6 +104,8 @@ fire:
 # Wall-clock bounds of the lockstep (stig_interfaces_py/lockstep.py). None of them changes a healthy
 # run's result; they bound how long a dead or frozen process holds the others up. The defaults hold on
 # a machine several times slower than the ones measured (a tick there takes well under 0.1 s at N = 100).
+# When ticks are so slow that resend_after_ticks decides, the hold-up and the timeout grow in
+# proportion, so a lost message is always asked again before anyone gives up on it.
 lockstep:
   resend_after_s: 0.25        # s, a missing answer is asked for again after this (repeats get the same answer)
   resend_after_ticks: 4.0     # ... or after this many ticks' wall time (moving average), if that is longer
