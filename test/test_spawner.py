@@ -381,19 +381,15 @@ def test_the_world_gets_a_cpu_of_its_own_when_there_are_two(monkeypatch):
     assert cpu_split() is None
 
 
-def test_the_default_hosts_use_the_cpus_beside_the_worlds_up_to_1000_drones_each(
-    monkeypatch,
-):
+def test_the_default_hosts_use_only_the_cpus_beside_the_worlds(monkeypatch):
     from stig_bringup.deployment import default_processes
 
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 1})
-    assert [default_processes(n) for n in (10, 100, 1000)] == [1, 1, 1]
+    assert [default_processes(n) for n in (10, 100, 3000)] == [1, 1, 1]
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: set(range(8)))
     assert [default_processes(n) for n in (10, 100, 120, 3000)] == [1, 2, 3, 4]
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {3})
-    assert default_processes(1000) == 1
-    # however few the CPUs, no host takes more than 1000 drones' signals
-    assert [default_processes(n) for n in (1001, 3000, 9000)] == [2, 3, 9]
+    assert default_processes(3000) == 1
 
 
 def test_the_world_and_the_supervisor_share_a_cpu_apart_from_the_drone_hosts(

@@ -40,18 +40,10 @@ def default_processes(n: int) -> int:
     hosts share one CPU), one host ran the N = 100 crossing 1.24-1.45x and
     the N = 100 mission 1.28-1.53x as fast as two, and N = 300 and 1000
     alike (interleaved runs, one session); 4 hosts ran N = 300 at 17
-    ticks/s and 2 at 23 before the world had a CPU of its own. However few
-    the CPUs, no host takes more than MAX_DRONES_PER_HOST drones."""
+    ticks/s and 2 at 23 before the world had a CPU of its own. At N = 3000
+    one host ran 6.3 ticks/s and three 4.5 (start-up 45 s against 36 s)."""
     split = cpu_split()
-    by_cpus = max(1, min(4, len(split[1]) if split else 1, -(-n // 50)))
-    return max(by_cpus, -(-n // MAX_DRONES_PER_HOST))
-
-
-# A host takes its signals from one shared-memory port of 512 messages and
-# drains it about a third slower than the world fills it, so best effort
-# starts losing signals every tick past about 1500 drones a host (at N =
-# 3000 in one host, 25 repeats in 60 ticks).
-MAX_DRONES_PER_HOST = 1000
+    return max(1, min(4, len(split[1]) if split else 1, -(-n // 50)))
 
 
 def cpu_split() -> tuple[set[int], set[int]] | None:
