@@ -25,7 +25,8 @@ def run_ticks(round_, collect, clock, ticks, tick_s):
     for _ in range(ticks):
         round_.start(np.arange(2))
         collect.reset()
-        collect.add(0), collect.add(1)
+        collect.add(0)
+        collect.add(1)
         clock.now += tick_s
         round_.take(np.arange(2))
         round_.close()

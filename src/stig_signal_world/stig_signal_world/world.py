@@ -97,13 +97,13 @@ class SignalWorld:
         """Takes every drone's position after the step, and returns the step
         for count_collisions, which may come later (the graph's world counts
         while the drones compute the next tick)."""
-        step = self.position, self.airborne & ~self.lost
+        start, active = self.position, self.airborne & ~self.lost
         self.position = np.array(new_position, dtype=np.float64)
         self.airborne = np.array(airborne, dtype=bool)
         self.tick += 1
         self._digest.update(self.position.tobytes())
         self.trajectory.append(self.position)
-        return step[0], self.position, step[1]
+        return start, self.position, active
 
     def count_collisions(self, step: tuple) -> int:
         """Counts a step move returned; returns its new collisions."""
