@@ -21,6 +21,7 @@ from stig_interfaces_py.conversions import (
     decode_temperature,
     drops_message,
     encode_stencil,
+    encode_stencils,
     image_message,
     nanoseconds_tick,
     phase_message,
@@ -104,6 +105,17 @@ def test_encode_stencil_matches_rclpy(ns):
     assert msg.header.frame_id == "world" and msg.encoding == "64FC1"
     assert (msg.height, msg.width, msg.step, msg.is_bigendian) == (3, 3, 24, 0)
     assert np.array_equal(np.frombuffer(bytes(msg.data), dtype=np.float64).reshape(3, 3), values)
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (3, 3, 3)])
+def test_stencils_encoded_together_are_each_one_encoded_alone(shape):
+    values = np.random.default_rng(3).random((5, *shape))
+    together = encode_stencils(values, 123_456_789_012)
+    assert together == [encode_stencil(v, 123_456_789_012) for v in values]
+    for raw, v in zip(together, values):
+        stamp, decoded = decode_stencil(raw, len(shape))
+        assert stamp == 123_456_789_012 and np.array_equal(decoded, v)
+    assert encode_stencils(values[:0], 0) == []
 
 
 def test_stencil_rows_keep_their_order():

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import threading
 import time
+import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 import numpy as np
@@ -381,6 +382,36 @@ def test_the_world_gets_a_cpu_of_its_own_when_there_are_two(monkeypatch):
     assert cpu_split() is None
 
 
+def test_a_graph_on_one_machine_gets_shared_memory_ports_larger_than_fast_ddss(monkeypatch):
+    """The LOCALHOST range (the default) gets the profile with larger ports;
+    another range Fast DDS's built-in transports; both the same writers."""
+    from stig_bringup.deployment import (
+        FASTDDS_LOCALHOST_PROFILE,
+        FASTDDS_PROFILE,
+        graph_environment,
+    )
+
+    def profile():
+        return graph_environment()["FASTRTPS_DEFAULT_PROFILES_FILE"]
+
+    monkeypatch.delenv("ROS_AUTOMATIC_DISCOVERY_RANGE", raising=False)
+    assert profile() == str(FASTDDS_LOCALHOST_PROFILE)
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    assert profile() == str(FASTDDS_LOCALHOST_PROFILE)
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
+    assert profile() == str(FASTDDS_PROFILE)
+
+    ns = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    local, plain = (
+        ElementTree.parse(path).getroot() for path in (FASTDDS_LOCALHOST_PROFILE, FASTDDS_PROFILE)
+    )
+    assert ElementTree.tostring(local.find("p:data_writer", ns)) == ElementTree.tostring(
+        plain.find("p:data_writer", ns)
+    )
+    assert plain.find("p:participant", ns) is None  # the built-in transports
+    assert int(local.find(".//p:port_queue_capacity", ns).text) > 512  # Fast DDS's default
+
+
 def test_the_default_hosts_use_only_the_cpus_beside_the_worlds(monkeypatch):
     from stig_bringup.deployment import default_processes
 
@@ -392,11 +423,11 @@ def test_the_default_hosts_use_only_the_cpus_beside_the_worlds(monkeypatch):
     assert default_processes(3000) == 1
 
 
-def test_the_world_and_the_supervisor_share_a_cpu_apart_from_the_drone_hosts(
+def test_the_world_and_the_fire_share_a_cpu_apart_from_the_hosts_and_the_supervisor(
     spawn, tmp_path, small_mission
 ):
-    """In a real mission the world's and the supervisor's processes are
-    pinned to one CPU, and the drone hosts and the fire to the others."""
+    """In a real mission the world's and the fire's processes are pinned to
+    one CPU, and the drone hosts and the supervisor to the others."""
     if len(os.sched_getaffinity(0)) < 2:
         pytest.skip("needs two CPUs")
     proc = spawn(tmp_path, "--scenario", str(small_mission), "--real-time")
@@ -415,8 +446,8 @@ def test_the_world_and_the_supervisor_share_a_cpu_apart_from_the_drone_hosts(
             cpus = {name: os.sched_getaffinity(pid) for name, pid in pids.items()}
             if (
                 len(cpus["world"]) == 1
-                and cpus["supervisor"] == cpus["world"]
-                and not cpus["world"] & (cpus["host"] | cpus["fire"])
+                and cpus["fire"] == cpus["world"]
+                and not cpus["world"] & (cpus["host"] | cpus["supervisor"])
             ):
                 break
             assert time.monotonic() < deadline, f"not pinned apart: {cpus}"

@@ -9,6 +9,8 @@ import stig_interfaces_py
 from stig_interfaces_py.process import PARENT_VARIABLE
 
 FASTDDS_PROFILE = Path(stig_interfaces_py.__file__).parent / "fastdds_profile.xml"
+# The same writer defaults, with larger shared-memory ports: for graphs on one machine.
+FASTDDS_LOCALHOST_PROFILE = FASTDDS_PROFILE.with_name("fastdds_localhost_profile.xml")
 
 
 def split_drones(n: int, processes: int) -> list[range]:
@@ -47,24 +49,42 @@ def default_processes(n: int) -> int:
 
 
 def cpu_split() -> tuple[set[int], set[int]] | None:
-    """(the world's and the supervisor's CPU, everyone else's) out of the
-    CPUs this process may use, or None with fewer than two. The world is the
+    """(the world's and the fire's CPU, everyone else's) out of the CPUs
+    this process may use, or None with fewer than two. The world is the
     lockstep's one serial step: every tick waits for its field and its
     hundreds of messages, so it gets a CPU that no drone host preempts (on 2
-    cores, 10-20% more ticks per second at N = 100). On the mission the
-    supervisor joins it: it takes the hosts' reports while they still
-    publish, and sends its commands while they receive them, so beside the
-    hosts it would only take turns with them (on 2 cores, 15-20% more
-    ticks per second at N = 100)."""
+    cores, 10-20% more ticks per second at N = 100). On the mission the fire
+    joins it and the supervisor goes with the hosts, which balances a
+    tick's CPU between the two sets (on 2 cores with one host, a tick of the
+    100-drone mission took world 4.1 + fire 3.1 ms against host 5.4 +
+    supervisor 2.4): 1.24x the ticks per second of the supervisor beside
+    the world and the fire beside the hosts (median of 13 interleaved
+    pairs, 0.99-1.36x), and alike with the supervisor on every CPU."""
     cpus = sorted(os.sched_getaffinity(0))
     return ({cpus[-1]}, set(cpus[:-1])) if len(cpus) >= 2 else None
 
 
+LOCKSTEP_CPU_CHILDREN = ("world", "fire")
+
+
+def child_cpus(name: str) -> set[int] | None:
+    """The CPUs the spawner's child `name` keeps to (cpu_split), or None for all."""
+    split = cpu_split()
+    if split is None:
+        return None
+    return split[0] if name in LOCKSTEP_CPU_CHILDREN else split[1]
+
+
 def graph_environment() -> dict:
-    """What every process of a graph adds to the environment, unless the user set it."""
+    """What every process of a graph adds to the environment, unless the user
+    set it: loopback unless the user chose another discovery range, and the
+    Fast DDS profile for that range."""
+    localhost = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST") == "LOCALHOST"
     return {
-        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",  # loopback unless the user chose otherwise
-        "FASTRTPS_DEFAULT_PROFILES_FILE": str(FASTDDS_PROFILE),
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "FASTRTPS_DEFAULT_PROFILES_FILE": str(
+            FASTDDS_LOCALHOST_PROFILE if localhost else FASTDDS_PROFILE
+        ),
     }
 
 

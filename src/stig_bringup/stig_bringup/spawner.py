@@ -25,7 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 from stig_bringup.animation import ANIMATION, write_animation
-from stig_bringup.deployment import child_environment, cpu_split, default_processes, host_ranges
+from stig_bringup.deployment import child_cpus, child_environment, default_processes, host_ranges
 from stig_bringup.inprocess import run_inprocess
 from stig_bringup.live_view import FOXGLOVE_PORT
 from stig_bringup.plots import plot_mission, plot_trajectories
@@ -319,12 +319,11 @@ class RosRun:
         self.failure = None
         self.started = False  # the world has begun ticking
         self.processes = processes
-        split = cpu_split()
-        lockstep_cpus, other_cpus = split if split else (None, None)
         env = child_environment()
         config_arg = ["--config", str(config_file)]
 
-        def start(name: str, module: str, *extra: str, cpus=other_cpus, pass_fds=()) -> Child:
+        def start(name: str, module: str, *extra: str, pass_fds=()) -> Child:
+            cpus = child_cpus(name)
             child_env = dict(
                 env, **({CPUS_VARIABLE: ",".join(map(str, sorted(cpus)))} if cpus else {})
             )
@@ -345,7 +344,6 @@ class RosRun:
             "--trajectory",
             str(output / TRAJECTORY),
             *(["--real-time"] if real_time else []),
-            cpus=lockstep_cpus,
             pass_fds=(domain_lock.fileno(),),
         )
         self.reporting = [self.world]
@@ -356,7 +354,6 @@ class RosRun:
                     "stig_mission.supervisor_node",
                     "--snapshots",
                     str(output / SNAPSHOTS),
-                    cpus=lockstep_cpus,
                 ),
                 start("fire", "stig_fire_sim"),
             ]

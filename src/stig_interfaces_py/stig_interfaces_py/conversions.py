@@ -170,10 +170,26 @@ class ImageCodec:
         )
 
     def encode(self, values: np.ndarray, nanoseconds: int) -> bytes:
-        buf = bytearray(self.template)
-        _STAMP.pack_into(buf, _STAMP_AT, *divmod(nanoseconds, NANOSECONDS))
-        buf[self.data_at :] = np.ascontiguousarray(values, dtype=np.float64).tobytes()
-        return bytes(buf)
+        """The serialized Image of (height, width) values."""
+        return self.encode_all(values[None], nanoseconds)[0]
+
+    def encode_all(self, values: np.ndarray, nanoseconds: int) -> list[bytes]:
+        """The serialized Images of (k, height, width) values, all stamped
+        alike: built side by side in one buffer, a tick's signals cost one
+        numpy copy instead of one per drone."""
+        size = len(self.template)
+        buf = np.empty((len(values), size), dtype=np.uint8)
+        buf[:] = np.frombuffer(self.template, dtype=np.uint8)
+        buf[:, _STAMP_AT : _STAMP_AT + _STAMP.size] = np.frombuffer(
+            _STAMP.pack(*divmod(nanoseconds, NANOSECONDS)), dtype=np.uint8
+        )
+        buf[:, self.data_at :] = (
+            np.ascontiguousarray(values, dtype=np.float64)
+            .reshape(len(values), self.shape[0] * self.shape[1])
+            .view(np.uint8)
+        )
+        raw = buf.tobytes()
+        return [raw[at : at + size] for at in range(0, len(raw), size)]
 
     def decode(self, raw: bytes) -> tuple[int, np.ndarray] | None:
         """(stamp in ns, values viewing `raw`), or None if malformed."""
@@ -197,10 +213,16 @@ def _matches(raw: bytes, template: bytes, fixed) -> bool:
     return True
 
 
+def encode_stencils(samples: np.ndarray, nanoseconds: int) -> list[bytes]:
+    """Serialized stencil Images for (k, 3, 3) samples, or (k, 3, 3, 3) in
+    3D, each stamped at `nanoseconds`."""
+    return _STENCILS[samples.ndim - 1].encode_all(samples, nanoseconds)
+
+
 def encode_stencil(samples: np.ndarray, nanoseconds: int) -> bytes:
     """Serialized stencil Image for (3, 3) samples, or (3, 3, 3) in 3D,
     stamped at `nanoseconds`."""
-    return _STENCILS[samples.ndim].encode(samples, nanoseconds)
+    return encode_stencils(samples[None], nanoseconds)[0]
 
 
 def decode_stencil(raw: bytes, dims: int = 2) -> tuple[int, np.ndarray] | None:

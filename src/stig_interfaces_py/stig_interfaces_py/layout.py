@@ -7,6 +7,7 @@ In the plane (dimensions: 2, the paper's) a position is (x, y), at flight
 altitude while airborne; in 3D (dimensions: 3) it is (x, y, z), z = 0 on
 the ground."""
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -164,10 +165,17 @@ _PLASTIC = 1.324717957244746
 _R2_STEP = np.array([1.0 / _PLASTIC, 1.0 / _PLASTIC**2])
 
 
+@functools.cache
+def _pattern_offset(seed: int) -> tuple[float, float]:
+    """The seed's shift of the pattern (a generator costs more than the
+    pattern's points: the patrol asks for them every tick)."""
+    return tuple(np.random.default_rng(seed).random(2))
+
+
 def spread_points(indices, seed: int, size: float, margin: float) -> np.ndarray:
     """Points (n, 2) of an even pattern over a square of side `size` less the
     margin, for integer `indices`; the seed shifts the whole pattern."""
-    offset = np.random.default_rng(seed).random(2)
+    offset = np.array(_pattern_offset(seed))
     indices = np.asarray(indices, dtype=np.float64)
     return margin + (size - 2.0 * margin) * np.mod(
         offset + (indices[:, None] + 1.0) * _R2_STEP, 1.0

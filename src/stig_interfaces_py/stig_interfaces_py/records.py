@@ -138,38 +138,37 @@ class DroneReports:
         )
 
 
-def _whole(values: np.ndarray) -> np.ndarray:
-    return (values >= 0) & (values == np.floor(values))
+_COLUMN = {name: k for k, name in enumerate(REPORT_FIELDS)}
+_WHOLE = [_COLUMN[k] for k in ("drone", "tick", "water_drops", "refills", "recharges")]
+_FLAGS = [_COLUMN[k] for k in ("airborne", "sees_fire")]
+_NOT_NEGATIVE = [_COLUMN[k] for k in ("water_kg", "distance_m", "poured_kg", "drop_kg", "best_k")]
+_POSITIONS = [_COLUMN[k] for k in ("x", "y", "best_x", "best_y")]
 
 
 def report_problem(rows: np.ndarray, drones: int, bound: float) -> str | None:
     """Why REPORT rows (finite) are not acceptable, or None: drone ids must
     exist and differ, ticks be whole, modes and flags known, counts whole,
     masses, distances and temperatures not negative, positions within the
-    sanity box [-bound, bound]."""
-    ids = rows["drone"]
-    if not (_whole(ids).all() and (ids < drones).all() and len(np.unique(ids)) == len(ids)):
+    sanity box [-bound, bound]. Checked on the rows as one float table, a
+    few numpy calls for the lot: it runs on every host's reports every tick."""
+    table = np.ascontiguousarray(rows).view(np.float64).reshape(len(rows), len(REPORT_FIELDS))
+    whole = table[:, _WHOLE]
+    whole = ((whole >= 0) & (whole == np.floor(whole))).all(axis=0)
+    ids = table[:, _COLUMN["drone"]]
+    if not (whole[0] and (ids < drones).all() and len(np.unique(ids)) == len(ids)):
         return "a drone id that does not exist or comes twice"
-    if not _whole(rows["tick"]).all():
+    if not whole[1]:
         return "a tick that is not a whole number >= 0"
-    if not np.isin(rows["mode"], _MODES).all():
+    if not (table[:, _COLUMN["mode"], None] == _MODES).any(axis=1).all():
         return "an unknown mode"
-    if not (
-        np.isin(rows["airborne"], (0.0, 1.0)).all()
-        and np.isin(rows["sees_fire"], (0.0, 1.0)).all()
-    ):
+    flags = table[:, _FLAGS]
+    if not ((flags == 0.0) | (flags == 1.0)).all():
         return "airborne and sees_fire must be 0 or 1"
-    if not all(_whole(rows[k]).all() for k in ("water_drops", "refills", "recharges")):
+    if not whole[2:].all():
         return "counts that are not whole numbers >= 0"
-    if (
-        min(
-            rows[k].min(initial=0.0)
-            for k in ("water_kg", "distance_m", "poured_kg", "drop_kg", "best_k")
-        )
-        < 0
-    ):
+    if (table[:, _NOT_NEGATIVE] < 0).any():
         return "a negative water mass, distance, drop or temperature"
-    if max(np.abs(rows[k]).max(initial=0.0) for k in ("x", "y", "best_x", "best_y")) > bound:
+    if (np.abs(table[:, _POSITIONS]) > bound).any():
         return "a position out of range"
     return None
 

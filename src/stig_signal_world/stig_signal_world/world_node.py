@@ -31,7 +31,7 @@ from sensor_msgs.msg import Image, PointCloud2
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.config import max_step, max_ticks
 from stig_interfaces_py.conversions import (
-    encode_stencil,
+    encode_stencils,
     nanoseconds_tick,
     read_phase,
     read_poses,
@@ -162,9 +162,9 @@ class WorldNode(Node):
             return
         stamp = tick_nanoseconds(self.world.tick, self.freq)
         samples = self.world.samples_at(asked, self.world.position[flying])
-        for row, i in enumerate(asked.tolist()):
-            self._signals[i] = encode_stencil(samples[row], stamp)
-            self._signal_pubs[i].publish(self._signals[i])
+        for i, signal in zip(asked.tolist(), encode_stencils(samples, stamp)):
+            self._signals[i] = signal
+            self._signal_pubs[i].publish(signal)
         self.round.start(asked)  # once all are out: answers run only after this callback
 
     def _reject(self, why: str) -> None:
