@@ -523,6 +523,24 @@ def test_a_frozen_drone_host_loses_its_drones_and_its_late_answers_change_nothin
     assert np.any(trajectory[-1, :5] != trajectory[frozen_from, :5])
 
 
+def test_a_child_that_does_not_stop_when_asked_is_killed_and_the_run_still_ends(
+    spawn, tmp_path, small_mission
+):
+    """A reporting child frozen at Ctrl-C, as one stuck in its middleware's
+    shutdown would be, is killed CHILD_STOP_TIMEOUT_S after its SIGTERM: the
+    spawner ends with the others' results instead of waiting for it."""
+    proc = spawn(tmp_path / "run", "--scenario", str(small_mission), "--real-time")
+    fire = child_running(proc, "stig_fire_sim")
+    clock(proc, 1.0)
+    os.kill(fire, signal.SIGSTOP)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=BOUND_S)
+    assert proc.returncode == 130, err
+    assert "the fire process did not stop within 10 s of SIGTERM; killed it" in err
+    assert results(tmp_path / "run")["interrupted"]
+    assert not alive(fire)
+
+
 def test_a_killed_world_ends_the_run_with_status_1_the_results_so_far_and_nothing_left(
     spawn, tmp_path
 ):

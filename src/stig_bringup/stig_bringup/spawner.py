@@ -10,6 +10,7 @@ the spawner dies (stig_interfaces_py.process).
 
 import argparse
 import json
+import math
 import os
 import queue
 import shutil
@@ -380,7 +381,7 @@ class RosRun:
         """Reads the children's lines until every reporting child has ended,
         stopping them when the spawner is signalled or the run fails."""
         progress = Progress(self.config)
-        asked_to_stop = set()
+        asked_to_stop = {}  # reporting child -> when it was sent SIGTERM
         world_done_at = None
         try:
             while not all(child in self._ended for child in self.reporting):
@@ -393,6 +394,7 @@ class RosRun:
                     self._ask_to_stop(
                         self.reporting, asked_to_stop
                     )  # they missed the end; take what they have
+                self._kill_the_deaf(asked_to_stop)
                 try:
                     child, line = self.lines.get(timeout=0.2)
                 except queue.Empty:
@@ -432,12 +434,26 @@ class RosRun:
         finally:
             progress.close()
 
-    def _ask_to_stop(self, children, asked: set) -> None:
+    def _ask_to_stop(self, children, asked: dict) -> None:
         """SIGTERM: each reporting child answers with its results so far."""
         for child in children:
             if child not in asked and child.proc.poll() is None:
                 child.proc.send_signal(signal.SIGTERM)
-            asked.add(child)
+            asked.setdefault(child, time.monotonic())
+
+    def _kill_the_deaf(self, asked: dict) -> None:
+        """Kills a child still running CHILD_STOP_TIMEOUT_S after its SIGTERM
+        (frozen, or stuck in its middleware's shutdown): the run ends with
+        what the others reported instead of waiting for it forever."""
+        for child, at in asked.items():
+            if child.proc.poll() is None and time.monotonic() - at > CHILD_STOP_TIMEOUT_S:
+                tqdm.write(
+                    f"{PROG}: the {child.name} process did not stop within "
+                    f"{CHILD_STOP_TIMEOUT_S:.0f} s of SIGTERM; killed it (see {child.log})",
+                    file=sys.stderr,
+                )
+                child.proc.kill()
+                asked[child] = math.inf
 
     def _watch_hosts(self) -> None:
         for k, host in enumerate(self.hosts):
@@ -644,11 +660,12 @@ def print_summary(results: dict, path: Path) -> None:
     )
     if "phases" in results:
         phases = ", ".join(f"{p['phase']} {p['start_s']:.1f} s" for p in results["phases"])
-        fire = (
-            "fire extinguished"
-            if results["fire_extinguished"]
-            else f"fire NOT extinguished ({results['burning_area_m2']:.0f} m^2 burning)"
-        )
+        if "fire_extinguished" not in results:
+            fire = "the fire's state unknown (its process reported nothing)"
+        elif results["fire_extinguished"]:
+            fire = "fire extinguished"
+        else:
+            fire = f"fire NOT extinguished ({results['burning_area_m2']:.0f} m^2 burning)"
         print(
             f"  phases: {phases}; {fire}; {results['water_drops']} water drops, "
             f"{results['recharges']} recharges"
