@@ -533,12 +533,17 @@ def test_a_child_that_does_not_stop_when_asked_is_killed_and_the_run_still_ends(
     fire = child_running(proc, "stig_fire_sim")
     clock(proc, 1.0)
     os.kill(fire, signal.SIGSTOP)
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=BOUND_S)
+    try:
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=BOUND_S)
+        outlived = alive(fire)
+    finally:
+        if alive(fire):  # a stopped process would not act on the SIGTERM of its parent's death
+            os.kill(fire, signal.SIGKILL)
     assert proc.returncode == 130, err
     assert "the fire process did not stop within 10 s of SIGTERM; killed it" in err
     assert results(tmp_path / "run")["interrupted"]
-    assert not alive(fire)
+    assert not outlived
 
 
 def test_a_killed_world_ends_the_run_with_status_1_the_results_so_far_and_nothing_left(
