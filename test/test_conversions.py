@@ -11,6 +11,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Image, PointCloud2
 from std_msgs.msg import Float64MultiArray
 
+from stig_interfaces_py import conversions
 from stig_interfaces_py.conversions import (
     NANOSECONDS,
     POSE_POINT,
@@ -18,19 +19,20 @@ from stig_interfaces_py.conversions import (
     cloud_message,
     command_message,
     decode_stencil,
+    decode_stencils,
     decode_temperature,
     drops_message,
+    encode_cloud,
+    encode_command,
+    encode_drops,
+    encode_readings,
+    encode_table,
     encode_stencil,
     encode_stencils,
     image_message,
     nanoseconds_tick,
     phase_message,
-    read_command,
-    read_drops,
     read_phase,
-    read_poses,
-    read_readings,
-    read_reports,
     readings_message,
     stencil_message,
     table_message,
@@ -50,6 +52,46 @@ STAMPS = [0, 1, 33_333_333, NANOSECONDS, 12 * NANOSECONDS + 999_999_999, 3_333_3
 # encoding length 32-35, "64FC1\0" 36-41, is_bigendian 42, pad 43, step 44-47, data length 48-51,
 # data 52-123.
 STENCIL_PADDING = [22, 23, 43]
+
+
+def with_padding(msg, fill: int) -> bytes:
+    """msg serialized by rclpy, every padding byte set to `fill`."""
+    raw = bytearray(serialize_message(msg))
+    cdr = conversions._CdrLayout()
+    cdr.message(msg)
+    assert 4 + cdr.at == len(raw)  # the walk found the layout rclpy wrote
+    for start, stop in cdr.padding:
+        raw[start:stop] = bytes([fill]) * (stop - start)
+    return bytes(raw)
+
+
+def same_result(a, b) -> bool:
+    if isinstance(a, tuple):
+        return isinstance(b, tuple) and len(a) == len(b) and all(map(same_result, a, b))
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.dtype == b.dtype and np.array_equal(a, b)
+    return type(a) is type(b) and a == b
+
+
+def read_in_every_form(reader):
+    """`reader`, checking on each call that a message object, its
+    serialization with zero padding (what the graph's nodes write) and with
+    other padding (which a reader must ignore) all read the same."""
+
+    def read(msg, *args):
+        result = reader(msg, *args)
+        for fill in (0x00, 0xAB):
+            assert same_result(reader(with_padding(msg, fill), *args), result), fill
+        return result
+
+    return read
+
+
+read_command = read_in_every_form(conversions.read_command)
+read_drops = read_in_every_form(conversions.read_drops)
+read_poses = read_in_every_form(conversions.read_poses)
+read_readings = read_in_every_form(conversions.read_readings)
+read_reports = read_in_every_form(conversions.read_reports)
 
 
 def same_but_padding(a: bytes, b: bytes, padding) -> bool:
@@ -184,6 +226,39 @@ def test_stencil_rejects_a_big_endian_image_and_truncated_bytes():
     assert decode_stencil(raw[:-8]) is None
     assert decode_stencil(raw + bytes(8)) is None
     assert decode_stencil(b"") is None
+
+
+def test_stencils_decoded_together_are_each_one_decoded_alone():
+    """A host checks a tick's signals in one pass (decode_stencils): it must
+    accept and read exactly what decode_stencil does, message by message."""
+    good = encode_stencil(samples(4), 77)
+    big_endian = hand_built_image(samples(5))
+    big_endian.is_bigendian = 1
+    negative, non_finite = samples(6), samples(7)
+    negative[1, 2], non_finite[0, 1] = -1.0, np.nan
+    raws = [
+        good,
+        serialize_message(hand_built_image(samples(8))),
+        encode_stencil(np.zeros((3, 3)), 0),
+        encode_stencil(negative, 0),
+        encode_stencil(non_finite, 0),
+        serialize_message(hand_built_image(np.ones((3, 3)), frame="map")),
+        serialize_message(hand_built_image(np.ones((3, 3)), encoding="32FC2")),
+        serialize_message(big_endian),
+        good[:-8],
+        good + bytes(8),
+        b"",
+        encode_stencil(np.ones((3, 3, 3)), 0),
+    ]
+    together, well = decode_stencils(raws)
+    alone = [decode_stencil(raw) for raw in raws]
+    assert well.tolist() == [decoded is not None for decoded in alone] == [True] * 3 + [False] * 9
+    for values, decoded in zip(together[well], [d for d in alone if d is not None]):
+        assert np.array_equal(values, decoded[1])
+    cube = np.random.default_rng(9).random((4, 3, 3, 3))
+    together, well = decode_stencils(encode_stencils(cube, 0), dims=3)
+    assert well.all() and np.array_equal(together, cube)
+    assert decode_stencils([])[0].shape == (0, 3, 3)
 
 
 def test_stencil_rejects_a_host_answer():
@@ -444,6 +519,48 @@ def test_readings_round_trip_through_rclpy_and_reject_what_is_not_kelvin():
     for bad in (0.0, -1.0, np.nan, np.inf):
         assert read_readings(readings_message(ids[:1], np.array([bad]), Time())) is None
     assert read_readings(cloud_message(poses([1], [(0.0, 0.0, 0.0)]), Time())) is None
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 25])
+def test_messages_encoded_without_objects_are_those_rclpy_serializes(n):
+    """encode_* write what serialize_message writes for the message object
+    (padding zeroed), and the graph reads them in place."""
+    rng = np.random.default_rng(n)
+    ids = np.arange(n)
+    points = poses(ids, rng.uniform(-100.0, 100.0, (n, 3)))
+    temperature, drops = rng.uniform(290.0, 900.0, n), rng.uniform(0.0, 50.0, (n, 3))
+    command = np.zeros(1, dtype=COMMAND)
+    command["tick"], command["swarm_best_k"] = 9, 701.25
+    land = (rng.random(n + 3) > 0.5).astype(float)
+    stamp = 12 * NANOSECONDS + 345
+    cases = [
+        (encode_cloud(points, stamp), cloud_message(points, time_of(stamp)), POSE_POINT),
+        (
+            encode_readings(ids, temperature, stamp),
+            readings_message(ids, temperature, time_of(stamp)),
+            conversions.READING_POINT,
+        ),
+        (
+            encode_drops(drops, stamp),
+            drops_message(drops, time_of(stamp)),
+            conversions._DROP_POINT,
+        ),
+        (encode_table(report_rows(n)), table_message(report_rows(n)), REPORT),
+        (encode_command(command, land), command_message(command, land), None),
+    ]
+    for raw, msg, _ in cases:
+        assert raw == with_padding(msg, 0x00)
+    for raw, msg, point in cases[:3]:
+        assert conversions._spliced_cloud(point).payload(raw) == (stamp, bytes(msg.data))
+    assert conversions._spliced_table(REPORT).payload(cases[3][0])[1] == report_rows(n).tobytes()
+    assert conversions._spliced_command(n + 3).payload(cases[4][0]) is not None
+
+
+def test_bytes_that_are_not_a_message_read_as_none():
+    for raw in (b"", b"\x00\x01\x00\x00garbage", bytes(3)):
+        assert conversions.read_poses(raw, 100, BOUND) is None
+        assert conversions.read_reports(raw) is None
+        assert conversions.read_command(raw, 4) is None
 
 
 def test_phase_messages_round_trip_and_others_are_not_phases():

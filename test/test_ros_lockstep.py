@@ -124,16 +124,17 @@ def test_a_signal_that_comes_twice_within_a_tick_steps_its_drone_once(graph):
     config = small_config(swarm={"stochastic": True})
     host = graph.host(config, [0, 1])
     samples = np.random.default_rng(3).uniform(0.0, 1.0, (2, 3, 3))
-    host.submit(0, 0, samples[0])
-    host.submit(0, 0, samples[0])  # the same signal again
+    signals = [encode_stencil(drone, 0) for drone in samples]
+    host.submit(0, 0, signals[0])
+    host.submit(0, 0, signals[0])  # the same signal again
     assert host.tick == 0  # still waiting for drone 1
-    host.submit(1, 0, samples[1])
+    host.submit(1, 0, signals[1])
     reference = DroneGroup.from_config(config, [0, 1])
     reference.step(samples)
     assert host.tick == 1
     np.testing.assert_array_equal(host.drones.position, reference.position)
     for row in (0, 1):  # the next tick: both random streams where the reference's are
-        host.submit(row, 1, samples[row])
+        host.submit(row, 1, signals[row])
     reference.step(samples)
     np.testing.assert_array_equal(host.drones.position, reference.position)
 

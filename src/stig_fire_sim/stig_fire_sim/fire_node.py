@@ -62,14 +62,13 @@ from stig_interfaces_py import qos, topics
 from stig_interfaces_py.config import max_ticks
 from stig_interfaces_py.conversions import (
     ImageCodec,
+    encode_readings,
     fire_status_texts,
     nanoseconds_tick,
     read_drops,
     read_phase,
     read_poses,
-    readings_message,
     tick_nanoseconds,
-    tick_stamp,
 )
 from stig_interfaces_py.readiness import FIRE, Announcement, Roster
 
@@ -101,10 +100,14 @@ class FireNode(Node):
         self._drones, self._bound = config["drones"], 3.0 * config["domain_size"]
         self._held = []  # probes of the tick after the fire's: answered after its next step
         self._drops_sub = self.create_subscription(
-            PointCloud2, topics.FIRE_WATER_DROPS, self._on_drops, qos.LOCKSTEP
+            PointCloud2, topics.FIRE_WATER_DROPS, self._on_drops, qos.LOCKSTEP, raw=True
         )
         self._probes_sub = self.create_subscription(
-            PointCloud2, topics.FIRE_PROBES, self._on_probe, qos.lockstep_gather(self._drones)
+            PointCloud2,
+            topics.FIRE_PROBES,
+            self._on_probe,
+            qos.lockstep_gather(self._drones),
+            raw=True,
         )
         self._readings_pub = self.create_publisher(PointCloud2, topics.FIRE_READINGS, qos.LOCKSTEP)
         self.create_subscription(DiagnosticArray, topics.MISSION_PHASE, self._on_phase, qos.PHASE)
@@ -134,7 +137,7 @@ class FireNode(Node):
         if self.tick % self._status_every == 0:
             self.publish_status()
 
-    def _on_probe(self, msg: PointCloud2) -> None:
+    def _on_probe(self, msg: bytes) -> None:
         decoded = read_poses(msg, self._drones, self._bound)
         if decoded is None:
             self.get_logger().error(
@@ -152,9 +155,11 @@ class FireNode(Node):
 
     def _answer(self, tick: int, ids: np.ndarray, xyz: np.ndarray) -> None:
         temperature = self.model.temperature_at(xyz[:, 0], xyz[:, 1])
-        self._readings_pub.publish(readings_message(ids, temperature, tick_stamp(tick, self.freq)))
+        self._readings_pub.publish(
+            encode_readings(ids, temperature, tick_nanoseconds(tick, self.freq))
+        )
 
-    def _on_drops(self, msg: PointCloud2) -> None:
+    def _on_drops(self, msg: bytes) -> None:
         decoded = read_drops(msg)
         if decoded is None:
             self.get_logger().error(

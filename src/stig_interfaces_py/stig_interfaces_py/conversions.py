@@ -19,8 +19,17 @@ place: building a Python message object costs more than the drone's whole
 control step. The byte layout is computed from the CDR rules and checked
 against rclpy's own serializer when a codec is made; test_conversions checks
 both directions. Anything else arriving on these topics is rejected as
-malformed. The few messages a tick that are not per drone (a host's answer,
-its reports, the command) are message objects read through numpy views.
+malformed. A host checks a tick's signals together, in one numpy pass
+(decode_stencils), once they have all come.
+
+The lockstep's other messages (a host's answer, its probe and reports, the
+fire's readings, the command, the drops) move serialized too: their
+layouts are defined by the message builders below (cloud_message,
+table_message, command_message), and encode_* splice the payload into
+rclpy's own serialization of such a message, per item count, so that no
+message object is built or read on the lockstep's path. Their readers take
+the message object or its bytes; bytes in another layout are read through
+the object, with the same checks.
 
 The mission adds:
 - the fire's temperature field, a sensor_msgs/Image ny x nx, 64FC1 (K), row 0
@@ -42,7 +51,7 @@ import struct
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Image, PointCloud2, PointField
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -99,6 +108,14 @@ def _stamp_of(raw: bytes) -> int:
     return sec * NANOSECONDS + nanosec
 
 
+_PRIMITIVE_SIZES = {
+    **dict.fromkeys(("boolean", "octet", "char", "int8", "uint8"), 1),
+    **dict.fromkeys(("int16", "uint16"), 2),
+    **dict.fromkeys(("float", "int32", "uint32"), 4),
+    **dict.fromkeys(("double", "int64", "uint64"), 8),
+}
+
+
 def _align(at: int, alignment: int) -> int:
     return -(-at // alignment) * alignment
 
@@ -128,6 +145,33 @@ class _CdrLayout:
         """A sequence's length, then its items; returns the items' absolute offset."""
         self.field(4)
         return self.field(item_size) if count else _ENCAPSULATION + self.at
+
+    def message(self, msg) -> dict[str, int]:
+        """Places every field of a message object, nested messages and
+        sequences included; returns each top-level field's absolute offset
+        (a sequence of primitives: its first item's, aligned even when it is
+        empty, as Fast CDR does)."""
+        offsets = {}
+        for name, kind in msg.get_fields_and_field_types().items():
+            value = getattr(msg, name)
+            item = kind[len("sequence<") : -1] if kind.startswith("sequence<") else None
+            if kind in _PRIMITIVE_SIZES:
+                offsets[name] = self.field(_PRIMITIVE_SIZES[kind])
+            elif kind == "string":
+                offsets[name] = _ENCAPSULATION + _align(self.at, 4)
+                self.string(value)
+            elif item in _PRIMITIVE_SIZES:
+                self.field(4)
+                offsets[name] = self.field(_PRIMITIVE_SIZES[item])
+                self.at += (len(value) - 1) * _PRIMITIVE_SIZES[item]
+            elif item is not None:
+                offsets[name] = self.field(4)
+                for element in value:
+                    self.message(element)
+            else:
+                offsets[name] = _ENCAPSULATION + self.at
+                self.message(value)
+        return offsets
 
 
 def _fixed_spans(template: bytes, variable: list[tuple[int, int]]) -> list[tuple[int, int, bytes]]:
@@ -168,6 +212,10 @@ class ImageCodec:
             self.template,
             [(_STAMP_AT, _STAMP_AT + 8), *cdr.padding, (self.data_at, len(self.template))],
         )
+        self._fixed_mask = np.zeros(len(self.template), dtype=bool)
+        for start, stop, _ in self.fixed:
+            self._fixed_mask[start:stop] = True
+        self._fixed_bytes = np.frombuffer(self.template, dtype=np.uint8)[self._fixed_mask]
 
     def encode(self, values: np.ndarray, nanoseconds: int) -> bytes:
         """The serialized Image of (height, width) values."""
@@ -191,12 +239,108 @@ class ImageCodec:
         raw = buf.tobytes()
         return [raw[at : at + size] for at in range(0, len(raw), size)]
 
+    def decode_all(self, raws: list[bytes]) -> tuple[np.ndarray, np.ndarray]:
+        """The (k, height, width) values of k serialized Images, and (k,)
+        whether each has this codec's layout (the values of one that has not
+        mean nothing): a tick's signals checked in one numpy pass rather
+        than one Python check each."""
+        size = len(self.template)
+        sized = [len(raw) == size for raw in raws]
+        buf = np.frombuffer(
+            b"".join(raw if ok else self.template for raw, ok in zip(raws, sized)),
+            dtype=np.uint8,
+        ).reshape(len(raws), size)
+        laid_out = np.array(sized, dtype=bool) & (
+            buf[:, self._fixed_mask] == self._fixed_bytes
+        ).all(axis=1)
+        values = np.ascontiguousarray(buf[:, self.data_at :]).view(np.float64)
+        return values.reshape(len(raws), *self.shape), laid_out
+
     def decode(self, raw: bytes) -> tuple[int, np.ndarray] | None:
         """(stamp in ns, values viewing `raw`), or None if malformed."""
         if not _matches(raw, self.template, self.fixed):
             return None
         values = np.frombuffer(raw, dtype=np.float64, offset=self.data_at).reshape(self.shape)
         return _stamp_of(raw), values
+
+
+class _Spliced:
+    """Serialized messages of one layout that differ only in header.stamp
+    (if stamped) and the items of their `data` field: per item count, a
+    template serialized by rclpy from `build(payload)` with its padding
+    zeroed, cut where the items go. encode() splices them in; payload()
+    reads them in place from bytes that match the template outside the
+    stamp, the padding and the items, and returns None for anything else
+    (the caller reads that through the message object)."""
+
+    def __init__(self, build, item_size: int, stamped: bool = True, count: int | None = None):
+        """`count`: the one item count of these messages, or None for any."""
+        self._build, self.item_size, self._stamped = build, item_size, stamped
+        self._count = count
+        self._cuts: dict[int, tuple[bytes, int, list]] = {}
+        self._sizes = {c: len(self._cut(c)[0]) for c in ((0, 1) if count is None else (count,))}
+
+    def _cut(self, count: int) -> tuple[bytes, int, list]:
+        """(the template, where its items start, its fixed spans) for `count` items."""
+        cut = self._cuts.get(count)
+        if cut is None:
+            msg = self._build(bytes(count * self.item_size))
+            cdr = _CdrLayout()
+            data_at = cdr.message(msg)["data"]
+            template = bytearray(serialize_message(msg))
+            for start, stop in cdr.padding:
+                template[start:stop] = bytes(stop - start)
+            end = data_at + count * self.item_size
+            if _ENCAPSULATION + cdr.at != len(template) or end > len(template):
+                raise RuntimeError(
+                    f"{type(msg).__name__} serializes to {len(template)} bytes, not as the CDR "
+                    "layout computed here"
+                )
+            variable = [*cdr.padding, (data_at, end)]
+            if self._stamped:
+                variable.append((_STAMP_AT, _STAMP_AT + _STAMP.size))
+            if len(self._cuts) >= 64:  # counts seen are few; bound the cache anyway
+                self._cuts.clear()
+            template = bytes(template)
+            cut = self._cuts[count] = (template, data_at, _fixed_spans(template, variable))
+        return cut
+
+    def encode(self, payload: bytes, nanoseconds: int = 0) -> bytes:
+        template, data_at, _ = self._cut(len(payload) // self.item_size)
+        parts = [template[:data_at], payload, template[data_at + len(payload) :]]
+        if self._stamped:
+            stamp = _STAMP.pack(*divmod(nanoseconds, NANOSECONDS))
+            parts[0] = b"".join((parts[0][:_STAMP_AT], stamp, parts[0][_STAMP_AT + _STAMP.size :]))
+        return b"".join(parts)
+
+    def _count_of(self, size: int) -> int | None:
+        """The item count of a message of `size` bytes, or None if none has that size."""
+        if self._count is not None:
+            return self._count if size == self._sizes[self._count] else None
+        if size == self._sizes[0]:
+            return 0
+        count, extra = divmod(size - self._sizes[1], self.item_size)
+        return None if extra or count < 0 else count + 1
+
+    def payload(self, raw: bytes) -> tuple[int, bytes] | None:
+        """(stamp in ns, or 0 if not stamped; the items' bytes) of bytes that
+        match the template of their size, else None."""
+        count = self._count_of(len(raw))
+        if count is None:
+            return None
+        template, data_at, fixed = self._cut(count)
+        if not _matches(raw, template, fixed):
+            return None
+        stamp = _stamp_of(raw) if self._stamped else 0
+        return stamp, raw[data_at : data_at + count * self.item_size]
+
+
+def _message_of(raw: bytes, msg_type):
+    """The message object of serialized bytes, or None if they are not one."""
+    try:
+        return deserialize_message(raw, msg_type)
+    except RuntimeError:  # rclpy's RMWError: Fast CDR could not read them
+        return None
 
 
 # Per dimension: the signal's codec, and its samples as a struct.
@@ -223,6 +367,22 @@ def encode_stencil(samples: np.ndarray, nanoseconds: int) -> bytes:
     """Serialized stencil Image for (3, 3) samples, or (3, 3, 3) in 3D,
     stamped at `nanoseconds`."""
     return encode_stencils(samples[None], nanoseconds)[0]
+
+
+def stencil_stamp(raw: bytes, dims: int = 2) -> int | None:
+    """The stamp in ns of what may be a serialized stencil Image (checked in
+    full by decode_stencils), or None if it has not the stencil's size."""
+    return _stamp_of(raw) if len(raw) == len(_STENCILS[dims].template) else None
+
+
+def decode_stencils(raws: list[bytes], dims: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """The (k, 3, 3) samples, or (k, 3, 3, 3) in 3D, of k serialized stencil
+    Images, and (k,) whether each is well formed by decode_stencil's rule."""
+    values, well = _STENCILS[dims].decode_all(raws)
+    flat = values.reshape(len(raws), 3**dims)
+    with np.errstate(invalid="ignore", over="ignore"):
+        well &= np.isfinite(flat.sum(axis=1)) & (flat.min(axis=1) >= 0.0)
+    return flat.reshape(len(raws), *(3,) * dims), well
 
 
 def decode_stencil(raw: bytes, dims: int = 2) -> tuple[int, np.ndarray] | None:
@@ -273,6 +433,20 @@ def table_message(rows: np.ndarray) -> Float64MultiArray:
     return msg
 
 
+@functools.cache
+def _spliced_table(record: np.dtype) -> _Spliced:
+    return _Spliced(
+        lambda payload: table_message(np.frombuffer(payload, dtype=record)),
+        record.itemsize,
+        stamped=False,
+    )
+
+
+def encode_table(rows: np.ndarray) -> bytes:
+    """serialize_message(table_message(rows)), without the message object."""
+    return _spliced_table(rows.dtype).encode(np.ascontiguousarray(rows).tobytes())
+
+
 def _labels(msg: Float64MultiArray) -> list[tuple[str, int, int]]:
     return [(d.label, d.size, d.stride) for d in msg.layout.dim]
 
@@ -281,17 +455,25 @@ def _finite(values: np.ndarray) -> bool:
     return math.isfinite(float(np.sum(values.view(np.float64))))
 
 
-def read_reports(msg: Float64MultiArray) -> np.ndarray | None:
-    """REPORT rows of a host's reports, or None unless laid out exactly as
-    table_message writes them and finite."""
-    rows, fields = msg.layout.dim[0].size if msg.layout.dim else 0, len(REPORT.names)
-    if (
-        _labels(msg) != [("drone", rows, rows * fields), (",".join(REPORT.names), fields, fields)]
-        or msg.layout.data_offset != 0
-        or len(msg.data) != rows * fields
-    ):
-        return None
-    table = np.frombuffer(msg.data, dtype=REPORT)
+def read_reports(msg: Float64MultiArray | bytes) -> np.ndarray | None:
+    """REPORT rows of a host's reports (the message or its serialized
+    bytes), or None unless laid out exactly as table_message writes them
+    and finite."""
+    spliced = _spliced_table(REPORT).payload(msg) if isinstance(msg, bytes) else None
+    if spliced is not None:
+        data = spliced[1]
+    else:
+        msg = _message_of(msg, Float64MultiArray) if isinstance(msg, bytes) else msg
+        rows, fields = msg.layout.dim[0].size if msg and msg.layout.dim else 0, len(REPORT.names)
+        if msg is None or (
+            _labels(msg)
+            != [("drone", rows, rows * fields), (",".join(REPORT.names), fields, fields)]
+            or msg.layout.data_offset != 0
+            or len(msg.data) != rows * fields
+        ):
+            return None
+        data = msg.data
+    table = np.frombuffer(data, dtype=REPORT)
     return table if _finite(table) else None
 
 
@@ -309,17 +491,42 @@ def command_message(command: np.ndarray, land: np.ndarray) -> Float64MultiArray:
     return msg
 
 
-def read_command(msg: Float64MultiArray, drones: int) -> tuple[np.void, np.ndarray] | None:
-    """(the COMMAND record, the landing flags of the `drones` drones), or
-    None unless laid out exactly as command_message writes it and finite."""
+@functools.cache
+def _spliced_command(drones: int) -> _Spliced:
     fields = len(COMMAND.names)
-    if (
-        _labels(msg) != [(",".join(COMMAND.names), fields, fields), ("land", drones, drones)]
-        or msg.layout.data_offset != 0
-        or len(msg.data) != fields + drones
-    ):
-        return None
-    values = np.frombuffer(msg.data, dtype=np.float64)
+
+    def build(payload: bytes) -> Float64MultiArray:
+        values = np.frombuffer(payload, dtype=np.float64)
+        return command_message(values[:fields].view(COMMAND), values[fields:])
+
+    return _Spliced(build, 8, stamped=False, count=fields + drones)
+
+
+def encode_command(command: np.ndarray, land: np.ndarray) -> bytes:
+    """serialize_message(command_message(command, land)), without the message object."""
+    return _spliced_command(len(land)).encode(
+        np.concatenate([command.view(np.float64), np.asarray(land, dtype=np.float64)]).tobytes()
+    )
+
+
+def read_command(msg: Float64MultiArray | bytes, drones: int) -> tuple[np.void, np.ndarray] | None:
+    """(the COMMAND record, the landing flags of the `drones` drones) of the
+    command or its serialized bytes, or None unless laid out exactly as
+    command_message writes it and finite."""
+    fields = len(COMMAND.names)
+    spliced = _spliced_command(drones).payload(msg) if isinstance(msg, bytes) else None
+    if spliced is not None:
+        data = spliced[1]
+    else:
+        msg = _message_of(msg, Float64MultiArray) if isinstance(msg, bytes) else msg
+        if msg is None or (
+            _labels(msg) != [(",".join(COMMAND.names), fields, fields), ("land", drones, drones)]
+            or msg.layout.data_offset != 0
+            or len(msg.data) != fields + drones
+        ):
+            return None
+        data = msg.data
+    values = np.frombuffer(data, dtype=np.float64)
     if not _finite(values):
         return None
     return values[:fields].view(COMMAND)[0], values[fields:]
@@ -360,11 +567,31 @@ def cloud_message(points: np.ndarray, stamp: Time) -> PointCloud2:
     return msg
 
 
-def read_cloud(msg: PointCloud2, point: np.dtype) -> tuple[int, bytes] | None:
-    """(stamp in ns, the points' bytes) of a cloud laid out exactly as
-    cloud_message writes `point`, in frame "world"; else None."""
+@functools.cache
+def _spliced_cloud(point: np.dtype) -> _Spliced:
+    return _Spliced(
+        lambda payload: cloud_message(np.frombuffer(payload, dtype=point), Time()), point.itemsize
+    )
+
+
+def encode_cloud(points: np.ndarray, nanoseconds: int) -> bytes:
+    """serialize_message(cloud_message(points, the stamp of `nanoseconds`)),
+    without the message object."""
+    return _spliced_cloud(points.dtype).encode(points.tobytes(), nanoseconds)
+
+
+def read_cloud(msg: PointCloud2 | bytes, point: np.dtype) -> tuple[int, bytes] | None:
+    """(stamp in ns, the points' bytes) of a cloud (the message or its
+    serialized bytes) laid out exactly as cloud_message writes `point`, in
+    frame "world"; else None."""
+    if isinstance(msg, bytes):
+        spliced = _spliced_cloud(point).payload(msg)
+        if spliced is not None:
+            return spliced
+        msg = _message_of(msg, PointCloud2)
     if (
-        msg.header.frame_id != FRAME
+        msg is None
+        or msg.header.frame_id != FRAME
         or msg.height != 1
         or msg.is_bigendian
         or msg.point_step != point.itemsize
@@ -379,14 +606,21 @@ def read_cloud(msg: PointCloud2, point: np.dtype) -> tuple[int, bytes] | None:
 _DROP_POINT = np.dtype([("x", "<f8"), ("y", "<f8"), ("mass_kg", "<f8")])
 
 
+def _drop_points(drops: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(drops, dtype="<f8").reshape(-1, 3).view(_DROP_POINT).ravel()
+
+
 def drops_message(drops: np.ndarray, stamp: Time) -> PointCloud2:
     """The (k, 3) drops (x, y, kg) of a tick, k >= 0, stamped with its end."""
-    return cloud_message(
-        np.ascontiguousarray(drops, dtype="<f8").reshape(-1, 3).view(_DROP_POINT).ravel(), stamp
-    )
+    return cloud_message(_drop_points(drops), stamp)
 
 
-def read_drops(msg: PointCloud2) -> tuple[int, np.ndarray] | None:
+def encode_drops(drops: np.ndarray, nanoseconds: int) -> bytes:
+    """drops_message serialized, without the message object."""
+    return encode_cloud(_drop_points(drops), nanoseconds)
+
+
+def read_drops(msg: PointCloud2 | bytes) -> tuple[int, np.ndarray] | None:
     """(stamp in ns, (k, 3) drops) of a drops message, or None unless it has
     exactly the layout drops_message writes and finite values."""
     cloud = read_cloud(msg, _DROP_POINT)
@@ -417,7 +651,7 @@ def pose_altitude(position: np.ndarray, airborne: np.ndarray, flight_altitude: f
 
 
 def read_poses(
-    msg: PointCloud2, drones: int, bound: float
+    msg: PointCloud2 | bytes, drones: int, bound: float
 ) -> tuple[int, np.ndarray, np.ndarray] | None:
     """(stamp in ns, drone ids, (k, 3) x, y, z) of a host's answer, or None
     unless it is well formed, names each drone below `drones` at most once,
@@ -451,13 +685,22 @@ READING_POINT = np.dtype(
 )
 
 
-def readings_message(ids: np.ndarray, temperature_k: np.ndarray, stamp: Time) -> PointCloud2:
+def _reading_points(ids: np.ndarray, temperature_k: np.ndarray) -> np.ndarray:
     readings = np.zeros(len(ids), dtype=READING_POINT)
     readings["drone"], readings["temperature_k"] = ids, temperature_k
-    return cloud_message(readings, stamp)
+    return readings
 
 
-def read_readings(msg: PointCloud2) -> tuple[int, np.ndarray, np.ndarray] | None:
+def readings_message(ids: np.ndarray, temperature_k: np.ndarray, stamp: Time) -> PointCloud2:
+    return cloud_message(_reading_points(ids, temperature_k), stamp)
+
+
+def encode_readings(ids: np.ndarray, temperature_k: np.ndarray, nanoseconds: int) -> bytes:
+    """readings_message serialized, without the message object."""
+    return encode_cloud(_reading_points(ids, temperature_k), nanoseconds)
+
+
+def read_readings(msg: PointCloud2 | bytes) -> tuple[int, np.ndarray, np.ndarray] | None:
     """(stamp in ns, drone ids, temperatures in K) of the fire's readings, or
     None unless laid out as readings_message writes them, with positive
     finite temperatures."""

@@ -157,6 +157,10 @@ class Collect:
             self._previous_first_at = self._first_at
         return True
 
+    def discard(self, rows: np.ndarray) -> None:
+        """Forgets rows' inputs (found malformed): they are waited for again."""
+        self.has[rows] = False
+
     @property
     def hold_up_s(self) -> float:
         """How long after the tick's first input the rows still missing hold the others up."""

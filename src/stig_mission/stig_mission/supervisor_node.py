@@ -44,13 +44,14 @@ from stig_interfaces_py import qos, topics
 from stig_interfaces_py.config import max_ticks
 from stig_interfaces_py.conversions import (
     ImageCodec,
-    command_message,
     decode_temperature,
-    drops_message,
+    encode_command,
+    encode_drops,
     nanoseconds_tick,
     phase_message,
     read_reports,
     status_values,
+    tick_nanoseconds,
     tick_stamp,
 )
 from stig_interfaces_py.layout import FieldGrid, initial_layout
@@ -99,7 +100,11 @@ class SupervisorNode(Node):
             Float64MultiArray, topics.MISSION_COMMAND, qos.LOCKSTEP
         )
         self._reports_sub = self.create_subscription(
-            Float64MultiArray, topics.DRONE_REPORTS, self._on_reports, qos.lockstep_gather(n)
+            Float64MultiArray,
+            topics.DRONE_REPORTS,
+            self._on_reports,
+            qos.lockstep_gather(n),
+            raw=True,
         )
         self._drops_pub = self.create_publisher(PointCloud2, topics.FIRE_WATER_DROPS, qos.LOCKSTEP)
         self._phase_pub = self.create_publisher(DiagnosticArray, topics.MISSION_PHASE, qos.PHASE)
@@ -158,7 +163,7 @@ class SupervisorNode(Node):
             f"rejected a {topics.DRONE_REPORTS} message: {why}", throttle_duration_sec=1.0
         )
 
-    def _on_reports(self, msg: Float64MultiArray) -> None:
+    def _on_reports(self, msg: bytes) -> None:
         rows = read_reports(msg)
         problem = (
             "malformed or non-finite"
@@ -190,9 +195,9 @@ class SupervisorNode(Node):
         time_s = (k + 1) * self.period_s  # the in-process engine's arithmetic, to the bit
         rows, present = self._rows, ~self.core.lost
         pour = (rows["drop_kg"] > 0.0) & present
-        self._drops = drops_message(
+        self._drops = encode_drops(
             np.column_stack([rows["x"][pour], rows["y"][pour], rows["drop_kg"][pour]]),
-            tick_stamp(k + 1, self.freq),
+            tick_nanoseconds(k + 1, self.freq),
         )
         self._drops_pub.publish(self._drops)
         self.reports = DroneReports.of_rows(rows)
@@ -228,7 +233,7 @@ class SupervisorNode(Node):
             position[1],
             temperature,
         )
-        self._command = command_message(command, self.core.land)
+        self._command = encode_command(command, self.core.land)
         self._command_pub.publish(self._command)
         # Before any report the world may not have started the tick: the loss clock waits for the
         # first.

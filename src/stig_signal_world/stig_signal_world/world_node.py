@@ -88,7 +88,7 @@ class WorldNode(Node):
             for i in range(n)
         ]
         self._poses_sub = self.create_subscription(
-            PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(n)
+            PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(n), raw=True
         )
         self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, qos.CLOCK)
         self._metrics_pub = self.create_publisher(
@@ -173,7 +173,7 @@ class WorldNode(Node):
             f"rejected a /drone_poses message: {why}", throttle_duration_sec=1.0
         )
 
-    def _on_poses(self, msg: PointCloud2) -> None:
+    def _on_poses(self, msg: bytes) -> None:
         poses = read_poses(msg, len(self.world.position), self._bound)
         if poses is None:
             self._reject(

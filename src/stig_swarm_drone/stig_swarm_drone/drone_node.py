@@ -24,11 +24,13 @@ from sensor_msgs.msg import Image, PointCloud2
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.conversions import (
     POSE_POINT,
-    cloud_message,
     decode_stencil,
+    decode_stencils,
+    encode_cloud,
     nanoseconds_tick,
     pose_altitude,
-    tick_stamp,
+    stencil_stamp,
+    tick_nanoseconds,
 )
 from stig_interfaces_py.layout import stencil_shape
 from stig_interfaces_py.lockstep import Collect, LockstepSettings
@@ -55,16 +57,17 @@ class DroneNode(Node):
         )
 
     def _on_signal(self, raw: bytes) -> None:
-        decoded = decode_stencil(raw, self._dims)
-        if decoded is None:
-            self.get_logger().error(
-                "rejected malformed signal (non-finite, negative, or not the stencil's 64FC1 "
-                "Image)",
-                throttle_duration_sec=1.0,
-            )
+        stamp = stencil_stamp(raw, self._dims)
+        if stamp is None:
+            self.reject()
             return
-        stamp, samples = decoded
-        self._host.submit(self._row, nanoseconds_tick(stamp, self._freq), samples)
+        self._host.submit(self._row, nanoseconds_tick(stamp, self._freq), raw)
+
+    def reject(self) -> None:
+        self.get_logger().error(
+            "rejected malformed signal (non-finite, negative, or not the stencil's 64FC1 Image)",
+            throttle_duration_sec=1.0,
+        )
 
 
 class PoseAnswers:
@@ -91,13 +94,13 @@ class PoseAnswers:
             pose_altitude(position, airborne, self._flight_altitude),
         )
         self.tick[rows] = tick
-        self.publisher.publish(cloud_message(poses[rows], tick_stamp(tick + 1, self._freq)))
+        self.publisher.publish(encode_cloud(poses[rows], tick_nanoseconds(tick + 1, self._freq)))
 
     def repeat(self, row: int, tick: int) -> None:
         """Answers `row` again if its last answer was to `tick`."""
         if self.tick[row] == tick:
             self.publisher.publish(
-                cloud_message(self._poses[row : row + 1], tick_stamp(tick + 1, self._freq))
+                encode_cloud(self._poses[row : row + 1], tick_nanoseconds(tick + 1, self._freq))
             )
 
 
@@ -126,6 +129,8 @@ class Host:
         self.host_node = Node(topics.host_node_name(ids[0], ids[-1]), **node_kwargs)
         self.answers = PoseAnswers(self.host_node, ids, self.freq, self.altitude)
         self.signals = Collect(len(ids), LockstepSettings.from_config(config))
+        self._dims = dims
+        self._raw_signals: list[bytes | None] = [None] * len(ids)
         self._samples = np.zeros((len(ids), *stencil_shape(dims)))
         self.ready = Announcement(self.host_node, HOST, self.matched, drones=ids)
         self._plan()
@@ -149,14 +154,33 @@ class Host:
         self.waiting_for = self.expected()
         self.missing = int(np.count_nonzero(self.waiting_for & ~self.signals.has))
 
-    def submit(self, row: int, tick: int, samples: np.ndarray) -> None:
+    def submit(self, row: int, tick: int, raw: bytes) -> None:
+        """A drone's signal of `tick` (serialized, checked once the tick's are all in)."""
         if tick == self.tick and self.waiting_for[row] and self.signals.add(row):
-            self._samples[row] = samples
+            self._raw_signals[row] = raw
             self.missing -= 1
             if self.missing == 0:
-                self.advance()
+                self._signals_in()
         elif tick < self.tick:
-            self.answers.repeat(row, tick)  # asked again
+            if decode_stencil(raw, self._dims) is None:
+                self.nodes[row].reject()
+            else:
+                self.answers.repeat(row, tick)  # asked again
+
+    def _signals_in(self) -> None:
+        """Every signal the tick waits for has come: decodes them together
+        (one numpy pass, not one per message) and advances; a malformed one
+        is rejected and waited for again (the world asks again)."""
+        rows = np.flatnonzero(self.waiting_for)
+        samples, well = decode_stencils([self._raw_signals[row] for row in rows], self._dims)
+        if not well.all():
+            for row in rows[~well]:
+                self.nodes[row].reject()
+            self.signals.discard(rows[~well])
+            self.missing += int(np.count_nonzero(~well))
+            return
+        self._samples[rows] = samples
+        self.advance()
 
     def advance(self) -> None:
         """Steps the tick once it has every input it waits for."""
@@ -174,7 +198,7 @@ class Host:
             f"{self.signals.hold_up_s:.3g} s after the others; this host drops them"
         )
         self._plan()
-        self.advance()
+        self._signals_in()
 
     def _next_tick(self) -> None:
         self.tick += 1

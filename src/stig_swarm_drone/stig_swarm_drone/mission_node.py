@@ -31,13 +31,13 @@ from std_msgs.msg import Float64MultiArray
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.conversions import (
     POSE_POINT,
-    cloud_message,
+    encode_cloud,
+    encode_table,
     nanoseconds_tick,
     pose_altitude,
     read_command,
     read_readings,
-    table_message,
-    tick_stamp,
+    tick_nanoseconds,
 )
 from stig_interfaces_py.records import Phase, command_problem
 from stig_swarm_drone.drone_node import Host
@@ -63,13 +63,17 @@ class MissionHost(Host):
             Float64MultiArray, topics.DRONE_REPORTS, qos.LOCKSTEP
         )
         self._command_sub = self.host_node.create_subscription(
-            Float64MultiArray, topics.MISSION_COMMAND, self._on_command, qos.LOCKSTEP
+            Float64MultiArray, topics.MISSION_COMMAND, self._on_command, qos.LOCKSTEP, raw=True
         )
         self._probes_pub = self.host_node.create_publisher(
             PointCloud2, topics.FIRE_PROBES, qos.LOCKSTEP
         )
         self._readings_sub = self.host_node.create_subscription(
-            PointCloud2, topics.FIRE_READINGS, self._on_readings, qos.lockstep_gather(self._swarm)
+            PointCloud2,
+            topics.FIRE_READINGS,
+            self._on_readings,
+            qos.lockstep_gather(self._swarm),
+            raw=True,
         )
 
     def matched(self) -> bool:
@@ -84,7 +88,7 @@ class MissionHost(Host):
     def expected(self) -> np.ndarray:
         return ~self.dropped
 
-    def _on_command(self, msg: Float64MultiArray) -> None:
+    def _on_command(self, msg: bytes) -> None:
         decoded = read_command(msg, self._swarm)
         problem = "malformed or non-finite" if decoded is None else command_problem(*decoded)
         if problem is not None:
@@ -103,7 +107,7 @@ class MissionHost(Host):
         elif tick == self.tick - 1 and self._reports is not None:
             self._reports_pub.publish(self._reports)  # asked again
 
-    def _on_readings(self, msg: PointCloud2) -> None:
+    def _on_readings(self, msg: bytes) -> None:
         decoded = read_readings(msg)
         if decoded is None:
             self.host_node.get_logger().error(
@@ -142,7 +146,7 @@ class MissionHost(Host):
         poses = np.zeros(len(d.ids), dtype=POSE_POINT)
         poses["drone"], poses["x"], poses["y"] = d.ids, d.position[:, 0], d.position[:, 1]
         poses["z"] = pose_altitude(d.position, d.airborne, self.altitude)
-        self._probe = cloud_message(poses, tick_stamp(self.tick + 1, self.freq))
+        self._probe = encode_cloud(poses, tick_nanoseconds(self.tick + 1, self.freq))
         self._probes_pub.publish(self._probe)
 
     def _decide(self) -> None:
@@ -158,7 +162,7 @@ class MissionHost(Host):
         live = np.flatnonzero(~self.dropped)
         self.answers.publish(k, live, d.position[live], d.airborne[live])
         rows = d.reports().rows(d.ids, k, d.dose_kg)
-        self._reports = table_message(rows[live])
+        self._reports = encode_table(rows[live])
         self._reports_pub.publish(self._reports)
         self._next_tick()
         self._stepped = False
