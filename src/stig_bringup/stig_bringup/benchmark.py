@@ -31,7 +31,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import PointCloud2
 from tqdm import tqdm
 
@@ -40,11 +39,11 @@ from stig_bringup.render_fire import default_fire
 from stig_fire_sim.model import FireModel
 from stig_interfaces_py.conversions import (
     POSE_POINT,
-    cloud_message,
     decode_stencil,
+    decode_stencils,
+    encode_cloud,
     encode_stencil,
     read_poses,
-    tick_stamp,
 )
 from stig_signal_world.collisions import contact_pairs
 from stig_signal_world.field import sample_stencil, sample_stencil_numpy
@@ -106,7 +105,7 @@ def echo_host(ids: range) -> None:
 
     poses = np.zeros(len(ids), dtype=POSE_POINT)
     poses["drone"] = ids
-    answer = cloud_message(poses, tick_stamp(0, 30.0))
+    answer = encode_cloud(poses, 0)  # as a drone host sends it
     signalled = set()
     with node_process() as process:
         host = process.add(rclpy.create_node(topics.host_node_name(ids[0], ids[-1]), **LEAN_NODE))
@@ -168,7 +167,7 @@ def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> tupl
             for i in range(drones)
         ]
         node.create_subscription(
-            PointCloud2, topics.DRONE_POSES, on_poses, qos.lockstep_gather(drones)
+            PointCloud2, topics.DRONE_POSES, on_poses, qos.lockstep_gather(drones), raw=True
         )
         message = encode_stencil(np.ones((3, 3)), 0)
         # Warm up: the first messages after discovery can be lost, so ask
@@ -242,14 +241,13 @@ def core_timings() -> list[str]:
     signal = encode_stencil(np.ones((3, 3)), 0)
     poses = np.zeros(25, dtype=POSE_POINT)
     poses["drone"] = np.arange(25)
-    answer = serialize_message(cloud_message(poses, tick_stamp(0, 30.0)))
+    answer = encode_cloud(poses, 0)
     signal_s = mean_seconds(lambda: decode_stencil(signal), 20000)
-    answer_s = mean_seconds(
-        lambda: read_poses(deserialize_message(answer, PointCloud2), 100, 1e3), 5000
-    )
+    signals_s = mean_seconds(lambda: decode_stencils([signal] * 100), 2000) / 100
+    answer_s = mean_seconds(lambda: read_poses(answer, 100, 1e3), 5000)
     lines.append(
-        f"decoding one message: signal {signal_s * 1e6:.1f} us, a host's answer for 25 drones "
-        f"(with rclpy's deserialization) {answer_s * 1e6:.1f} us"
+        f"decoding one message: signal {signal_s * 1e6:.1f} us alone, {signals_s * 1e6:.2f} us "
+        f"in a host's batch of 100; a host's answer for 25 drones {answer_s * 1e6:.1f} us"
     )
     return lines
 

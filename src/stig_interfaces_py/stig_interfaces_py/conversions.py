@@ -665,10 +665,10 @@ def read_poses(
         :, :3
     ]  # each point's 4th float is drone and padding
     ids = np.frombuffer(data, dtype=POSE_POINT)["drone"].astype(np.int64)
-    if not (
-        (np.abs(xyz) <= bound).all() and (ids < drones).all() and len(np.unique(ids)) == len(ids)
-    ):
+    if not ((np.abs(xyz) <= bound).all() and (ids < drones).all()):
         return None  # (a NaN fails the bound too)
+    if np.count_nonzero(np.bincount(ids, minlength=drones) > 1):
+        return None  # a drone named twice
     return stamp, ids, xyz
 
 

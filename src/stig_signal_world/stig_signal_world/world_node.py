@@ -211,7 +211,8 @@ class WorldNode(Node):
         gap = xyz[:, :2] - before[:, :2]
         across = gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1] <= self._reach * self._reach
         if self._dims == 2:
-            return bool(np.all(across) and np.isin(xyz[:, 2], (0.0, self._altitude)).all())
+            z = xyz[:, 2]
+            return bool(np.all(across & ((z == 0.0) | (z == self._altitude))))
         climb = np.abs(xyz[:, 2] - before[:, 2]) <= self._reach
         flew = (xyz[:, 2] > 0.0) & self.world.airborne[ids]
         return bool(np.all(across & (xyz[:, 2] >= 0.0) & (climb | ~flew)))
