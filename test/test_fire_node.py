@@ -11,7 +11,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.experimental import EventsExecutor
 from sensor_msgs.msg import Image, PointCloud2
 
-from stig_fire_sim.fire_node import FireNode
+from stig_fire_sim import fire_node
+from stig_fire_sim.fire_node import FIELD_RATE_HZ, FireNode
 from stig_fire_sim.model import FireModel, FireParameters
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.config import load_config
@@ -39,9 +40,17 @@ def config():
 
 
 @pytest.fixture
-def graph(ros_context, config):
+def field_rate_hz(config):
+    """The field every tick, so that each step's field can be checked (a
+    test of the default rate parametrizes this)."""
+    return config["freq"]
+
+
+@pytest.fixture
+def graph(ros_context, config, field_rate_hz, monkeypatch):
     """A fire node and a probe in the supervisor's place, on one executor,
     after discovery both ways."""
+    monkeypatch.setattr(fire_node, "FIELD_RATE_HZ", field_rate_hz)
     context = ros_context
     fire = probe = executor = None
     try:
@@ -95,6 +104,16 @@ def pour(graph, tick, drops=None):
         f"no field after the drops of tick {tick - 1}"
     )
     return decoded(fields[-1])
+
+
+@pytest.mark.parametrize("field_rate_hz", [FIELD_RATE_HZ])
+def test_the_field_goes_out_at_its_own_rate_the_first_at_once(graph):
+    fire, executor, drops_pub, _, fields, _ = graph
+    for k in range(1, 10):
+        drops_pub.publish(drops_message(np.zeros((0, 3)), tick_stamp(k, 30.0)))
+        assert spin_until(executor, lambda k=k: fire.tick == k + 1), f"no step after tick {k}"
+    assert spin_until(executor, lambda: decoded(fields[-1])[0] == 9)
+    assert [decoded(raw)[0] for raw in fields] == [1, 3, 6, 9]  # 10 Hz at f = 30 Hz
 
 
 def test_publishes_the_field_of_each_tick_on_sim_time_as_float64_kelvin(graph):

@@ -26,7 +26,8 @@ Published
     field at that time (FireModel.temperature_at): what each drone's sensor
     reads. A probe ahead of the fire's field is answered after its next step;
     a probe asked again is answered again.
-    ``/fire/temperature`` (sensor_msgs/Image), every tick: the field in K,
+    ``/fire/temperature`` (sensor_msgs/Image), at 10 Hz of sim time (every
+    third tick at f = 30 Hz; the first field too): the field in K,
     encoding ``64FC1`` (the float64 values drones read, bit for bit), height =
     ny rows, width = nx columns, step = 8 nx, little endian, frame "world",
     stamped with the sim time it is valid at. Row 0 is the southern edge
@@ -73,6 +74,10 @@ from stig_interfaces_py.conversions import (
 from stig_interfaces_py.readiness import FIRE, Announcement, Roster
 
 STATUS_RATE_HZ = 2.0
+# The field is for viewers and the supervisor's pictures (which sample it at
+# 2 Hz): a 200 m domain's 1.3 MB every tick took a third of the fire's time,
+# and the mission through the graph ran 1.08-1.23x as fast with a third of them.
+FIELD_RATE_HZ = 10.0
 
 
 class FireNode(Node):
@@ -93,8 +98,8 @@ class FireNode(Node):
         self.poured_tick = None  # the tick whose drops were poured last
         self.results = fire_results(self.model)  # after the newest drops, before the next step
         self._status_every = max(1, round(self.freq / STATUS_RATE_HZ))
+        self._field_every = max(1, round(self.freq / FIELD_RATE_HZ))
         self._codec = ImageCodec(self.model.ny, self.model.nx)
-        self._field = b""
         self._temperature_pub = self.create_publisher(Image, topics.FIRE_TEMPERATURE, qos.FIELD)
         self._status_pub = self.create_publisher(DiagnosticStatus, topics.FIRE_STATUS, qos.METRICS)
         self._drones, self._bound = config["drones"], 3.0 * config["domain_size"]
@@ -130,10 +135,10 @@ class FireNode(Node):
         held, self._held = self._held, []
         for probe in held:  # first: the hosts wait for these, no one for the field
             self._answer(*probe)
-        self._field = self._codec.encode(
-            self.model.temperature, tick_nanoseconds(self.tick, self.freq)
-        )
-        self._temperature_pub.publish(self._field)
+        if self.tick == 1 or self.tick % self._field_every == 0:  # the first, then at its rate
+            self._temperature_pub.publish(
+                self._codec.encode(self.model.temperature, tick_nanoseconds(self.tick, self.freq))
+            )
         if self.tick % self._status_every == 0:
             self.publish_status()
 
