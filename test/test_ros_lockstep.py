@@ -125,16 +125,16 @@ def test_a_signal_that_comes_twice_within_a_tick_steps_its_drone_once(graph):
     host = graph.host(config, [0, 1])
     samples = np.random.default_rng(3).uniform(0.0, 1.0, (2, 3, 3))
     signals = [encode_stencil(drone, 0) for drone in samples]
-    host.submit(0, 0, signals[0])
-    host.submit(0, 0, signals[0])  # the same signal again
+    host.submit(0, signals[0])
+    host.submit(0, signals[0])  # the same signal again
     assert host.tick == 0  # still waiting for drone 1
-    host.submit(1, 0, signals[1])
+    host.submit(1, signals[1])
     reference = DroneGroup.from_config(config, [0, 1])
     reference.step(samples)
     assert host.tick == 1
     np.testing.assert_array_equal(host.drones.position, reference.position)
     for row in (0, 1):  # the next tick: both random streams where the reference's are
-        host.submit(row, 1, signals[row])
+        host.submit(row, encode_stencil(samples[row], tick_nanoseconds(1, config["freq"])))
     reference.step(samples)
     np.testing.assert_array_equal(host.drones.position, reference.position)
 

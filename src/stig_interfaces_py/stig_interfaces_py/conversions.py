@@ -64,6 +64,8 @@ NANOSECONDS = 1_000_000_000
 _ENCAPSULATION = 4  # CDR's header; alignment counts from the body after it
 _STAMP = struct.Struct("<iI")  # header.stamp, the body's first field
 _STAMP_AT = _ENCAPSULATION
+# Where header.stamp lies in a serialized stamped message.
+STAMP_BYTES = slice(_STAMP_AT, _STAMP_AT + _STAMP.size)
 
 
 def tick_nanoseconds(tick: int, freq: float) -> int:
@@ -100,6 +102,11 @@ def stencil_message(samples: np.ndarray | None = None, stamp: Time | None = None
     """A drone's samples (3, 3), or (3, 3, 3) in 3D, as its signal Image."""
     samples = np.zeros((3, 3)) if samples is None else samples
     return image_message(samples.reshape(-1, 3), stamp)
+
+
+def serialized_stamp(nanoseconds: int) -> bytes:
+    """header.stamp's bytes for a time in ns, as in raw[STAMP_BYTES]."""
+    return _STAMP.pack(*divmod(nanoseconds, NANOSECONDS))
 
 
 def _stamp_of(raw: bytes) -> int:
@@ -229,7 +236,7 @@ class ImageCodec:
         buf = np.empty((len(values), size), dtype=np.uint8)
         buf[:] = np.frombuffer(self.template, dtype=np.uint8)
         buf[:, _STAMP_AT : _STAMP_AT + _STAMP.size] = np.frombuffer(
-            _STAMP.pack(*divmod(nanoseconds, NANOSECONDS)), dtype=np.uint8
+            serialized_stamp(nanoseconds), dtype=np.uint8
         )
         buf[:, self.data_at :] = (
             np.ascontiguousarray(values, dtype=np.float64)
@@ -309,8 +316,8 @@ class _Spliced:
         template, data_at, _ = self._cut(len(payload) // self.item_size)
         parts = [template[:data_at], payload, template[data_at + len(payload) :]]
         if self._stamped:
-            stamp = _STAMP.pack(*divmod(nanoseconds, NANOSECONDS))
-            parts[0] = b"".join((parts[0][:_STAMP_AT], stamp, parts[0][_STAMP_AT + _STAMP.size :]))
+            stamp = serialized_stamp(nanoseconds)
+            parts[0] = b"".join((parts[0][:_STAMP_AT], stamp, parts[0][STAMP_BYTES.stop :]))
         return b"".join(parts)
 
     def _count_of(self, size: int) -> int | None:

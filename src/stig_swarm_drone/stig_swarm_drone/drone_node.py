@@ -24,11 +24,13 @@ from sensor_msgs.msg import Image, PointCloud2
 from stig_interfaces_py import qos, topics
 from stig_interfaces_py.conversions import (
     POSE_POINT,
+    STAMP_BYTES,
     decode_stencil,
     decode_stencils,
     encode_cloud,
     nanoseconds_tick,
     pose_altitude,
+    serialized_stamp,
     stencil_stamp,
     tick_nanoseconds,
 )
@@ -42,26 +44,18 @@ from stig_swarm_drone.drones import DroneGroup
 class DroneNode(Node):
     """One drone's messaging: its signal in; its host answers."""
 
-    def __init__(
-        self, host: "Host", row: int, drone_id: int, freq: float, dims: int, **node_kwargs
-    ):
+    def __init__(self, host: "Host", row: int, drone_id: int, **node_kwargs):
         super().__init__(
             "drone", namespace=topics.drone_namespace(drone_id), **LEAN_NODE, **node_kwargs
         )
         self._host = host
         self._row = row
-        self._freq = freq
-        self._dims = dims
         self.signal = self.create_subscription(
             Image, topics.SIGNAL, self._on_signal, qos.LOCKSTEP, raw=True
         )
 
     def _on_signal(self, raw: bytes) -> None:
-        stamp = stencil_stamp(raw, self._dims)
-        if stamp is None:
-            self.reject()
-            return
-        self._host.submit(self._row, nanoseconds_tick(stamp, self._freq), raw)
+        self._host.submit(self._row, raw)
 
     def reject(self) -> None:
         self.get_logger().error(
@@ -119,13 +113,10 @@ class Host:
         self.drones = drones
         self.freq = config["freq"]
         self.altitude = config["swarm"]["altitude"]
-        self.tick = 0  # the tick being worked on
+        self._work_on(0)  # self.tick: the tick being worked on
         self.dropped = np.zeros(len(ids), dtype=bool)
         dims = config["dimensions"]
-        self.nodes = [
-            DroneNode(self, row, int(i), self.freq, dims, **node_kwargs)
-            for row, i in enumerate(ids)
-        ]
+        self.nodes = [DroneNode(self, row, int(i), **node_kwargs) for row, i in enumerate(ids)]
         self.host_node = Node(topics.host_node_name(ids[0], ids[-1]), **node_kwargs)
         self.answers = PoseAnswers(self.host_node, ids, self.freq, self.altitude)
         self.signals = Collect(len(ids), LockstepSettings.from_config(config))
@@ -154,18 +145,25 @@ class Host:
         self.waiting_for = self.expected()
         self.missing = int(np.count_nonzero(self.waiting_for & ~self.signals.has))
 
-    def submit(self, row: int, tick: int, raw: bytes) -> None:
-        """A drone's signal of `tick` (serialized, checked once the tick's are all in)."""
-        if tick == self.tick and self.waiting_for[row] and self.signals.add(row):
+    def submit(self, row: int, raw: bytes) -> None:
+        """A drone's signal, serialized; those of the tick are checked in
+        full once they have all come. One stamped as the world stamps the
+        tick is taken on a byte comparison: this runs for every signal."""
+        if raw[STAMP_BYTES] != self._stamp:
+            stamp = stencil_stamp(raw, self._dims)
+            tick = None if stamp is None else nanoseconds_tick(stamp, self.freq)
+            if tick is None or (tick < self.tick and decode_stencil(raw, self._dims) is None):
+                self.nodes[row].reject()
+                return
+            if tick < self.tick:
+                self.answers.repeat(row, tick)  # asked again
+            if tick != self.tick:
+                return
+        if self.waiting_for[row] and self.signals.add(row):
             self._raw_signals[row] = raw
             self.missing -= 1
             if self.missing == 0:
                 self._signals_in()
-        elif tick < self.tick:
-            if decode_stencil(raw, self._dims) is None:
-                self.nodes[row].reject()
-            else:
-                self.answers.repeat(row, tick)  # asked again
 
     def _signals_in(self) -> None:
         """Every signal the tick waits for has come: decodes them together
@@ -200,8 +198,12 @@ class Host:
         self._plan()
         self._signals_in()
 
+    def _work_on(self, tick: int) -> None:
+        self.tick = tick
+        self._stamp = serialized_stamp(tick_nanoseconds(tick, self.freq))  # as the world stamps it
+
     def _next_tick(self) -> None:
-        self.tick += 1
+        self._work_on(self.tick + 1)
         self.signals.reset()
         self._plan()
 
