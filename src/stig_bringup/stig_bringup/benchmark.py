@@ -169,6 +169,7 @@ def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> tupl
         node.create_subscription(
             PointCloud2, topics.DRONE_POSES, on_poses, qos.lockstep_gather(drones), raw=True
         )
+        writers = [publisher.handle.publish_raw for publisher in signals]  # as the world does
         message = encode_stencil(np.ones((3, 3)), 0)
         # Warm up: the first messages after discovery can be lost, so ask
         # again until every host has answered once.
@@ -186,8 +187,8 @@ def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> tupl
         ticks, started = 0, time.perf_counter()
         while time.perf_counter() - started < seconds:
             answered[:] = False
-            for publisher in signals:
-                publisher.publish(message)
+            for write in writers:
+                write(message)
             asked = resent = time.monotonic()
             while not answered.all():
                 now = time.monotonic()

@@ -87,6 +87,11 @@ class WorldNode(Node):
             self.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
             for i in range(n)
         ]
+        # A tick's signals go straight to rclpy's raw publish: Publisher.publish
+        # adds a type check and a use count around it, a tenth of the signal's
+        # whole cost (4% of the crossing's CPU). The node owns these publishers
+        # and destroys them only once it has stopped spinning.
+        self._signal_writers = [pub.handle.publish_raw for pub in self._signal_pubs]
         self._poses_sub = self.create_subscription(
             PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(n), raw=True
         )
@@ -162,9 +167,10 @@ class WorldNode(Node):
             return
         stamp = tick_nanoseconds(self.world.tick, self.freq)
         samples = self.world.samples_at(asked, self.world.position[flying])
+        writers = self._signal_writers
         for i, signal in zip(asked.tolist(), encode_stencils(samples, stamp)):
             self._signals[i] = signal
-            self._signal_pubs[i].publish(signal)
+            writers[i](signal)
         self.round.start(asked)  # once all are out: answers run only after this callback
 
     def _reject(self, why: str) -> None:
