@@ -1,8 +1,8 @@
 """Throughput of both engines and of the fire model, as figures.
 
     python scripts/benchmark.py [--drones 100 300 1000] [--sim-time 6] [--mission-sim-time 30]
-                                [--processes P] [--scaling-drones 100 300 1000 3000]
-                                [--plot scaling.png]
+                                [--repeats 3] [--processes P]
+                                [--scaling-drones 100 300 1000 3000] [--plot scaling.png]
 
 Runs the crossing scenario at f = 30 Hz for a fixed simulated time with each
 engine (each run a fresh spawn_swarm.py process) and prints ticks per second,
@@ -18,6 +18,12 @@ per drone and an answer per host, on the same topics and QoS, with no
 computation at all (hosts echo fixed poses), and the CPU time that costs a
 tick; and
 times the world's kernels and the per-message decoding alone.
+
+The runs behind a ratio (the crossings, their ceilings and the missions)
+are repeated in interleaved rounds, and each row is its fastest run, with
+its slowest beside it: a machine of this kind changes speed by 1.5x within
+minutes, a slowdown is all such noise can add, and one run of each would
+make a ratio of two moments.
 """
 
 import argparse
@@ -286,18 +292,29 @@ def total_memory(result: dict) -> float:
     return sum(sum(v) if isinstance(v, list) else v for v in peak.values())
 
 
+def ticks_per_second(result: dict) -> float:
+    return result["ticks"] / result["wall_time_s"]
+
+
+def fastest(results: list[dict]) -> dict:
+    """The fastest of a row's repeated runs, noting the slowest's ticks/s."""
+    best = max(results, key=ticks_per_second)
+    return {**best, "slowest_ticks_s": min(map(ticks_per_second, results))}
+
+
 def print_rows(rows) -> dict:
-    """Prints one line per run; returns ticks per second by (N, engine)."""
+    """Prints one line per row (its fastest run, and its slowest's ticks/s);
+    returns ticks per second by (N, engine)."""
     print(
-        f"{'N':>5} {'engine':<11} {'procs':>5} {'ticks/s':>9} {'x real time':>11} "
-        f"{'peak MiB':>9} {'startup s':>9}"
+        f"{'N':>5} {'engine':<11} {'procs':>5} {'ticks/s':>9} {'slowest':>9} "
+        f"{'x real time':>11} {'peak MiB':>9} {'startup s':>9}"
     )
     rate = {}
     for n, engine, r in rows:
-        rate[n, engine] = r["ticks"] / r["wall_time_s"]
+        rate[n, engine] = ticks_per_second(r)
         print(
             f"{n:>5} {engine:<11} {r['processes']:>5} {rate[n, engine]:>9.1f} "
-            f"{r['real_time_factor']:>11.2f} "
+            f"{r['slowest_ticks_s']:>9.1f} {r['real_time_factor']:>11.2f} "
             f"{total_memory(r):>9.0f} {r['startup_s']:>9.2f}"
         )
     return rate
@@ -340,6 +357,12 @@ def main() -> int:
         help="simulated seconds of each mission run (default 30; 0 skips the mission)",
     )
     parser.add_argument(
+        "--repeats",
+        type=int,
+        default=3,
+        help="interleaved rounds of the runs behind a ratio; each row is its fastest (default 3)",
+    )
+    parser.add_argument(
         "--processes", type=int, help="drone host processes for the ros engine (default: auto)"
     )
     parser.add_argument(
@@ -362,17 +385,18 @@ def main() -> int:
         any(n <= 0 for n in args.drones + args.scaling_drones)
         or args.sim_time <= 0
         or args.mission_sim_time < 0
+        or args.repeats < 1
     ):
         print(
-            "benchmark.py: error: --drones, --scaling-drones and --sim-time must be > 0, "
-            "--mission-sim-time >= 0",
+            "benchmark.py: error: --drones, --scaling-drones, --sim-time and --repeats must be "
+            "> 0, --mission-sim-time >= 0",
             file=sys.stderr,
         )
         return 2
 
     rows, mission, ceiling, scaling = [], [], {}, []
-    runs = (
-        3 * len(args.drones) + (3 if args.mission_sim_time else 0) + 2 * len(args.scaling_drones)
+    runs = args.repeats * (3 * len(args.drones) + (3 if args.mission_sim_time else 0)) + 2 * len(
+        args.scaling_drones
     )
     with (
         tempfile.TemporaryDirectory() as tmp,
@@ -380,39 +404,45 @@ def main() -> int:
     ):
         try:
             for n in args.drones:
-                for engine in ("inprocess", "ros"):
-                    bar.set_description(f"crossing {engine} N={n}")
-                    rows.append(
-                        (
-                            n,
+                results, ceilings = {"inprocess": [], "ros": []}, []
+                for _ in range(args.repeats):
+                    for engine, of_engine in results.items():
+                        bar.set_description(f"crossing {engine} N={n}")
+                        of_engine.append(
+                            run("crossing", engine, n, args.sim_time, args.processes, Path(tmp))
+                        )
+                        bar.update()
+                    bar.set_description(f"transport ceiling N={n}")
+                    ceilings.append(transport_ceiling(n, results["ros"][0]["processes"]))
+                    bar.update()
+                rows += [(n, engine, fastest(of_engine)) for engine, of_engine in results.items()]
+                ceiling[n] = max(ceilings)
+            # the mission on the 100 m domain in both engines, then through the graph on a
+            # 200 m one (a field four times the size)
+            missions = (
+                {("inprocess", 100.0): [], ("ros", 100.0): [], ("ros", 200.0): []}
+                if args.mission_sim_time
+                else {}
+            )
+            for _ in range(args.repeats if missions else 0):
+                for (engine, domain_m), of_kind in missions.items():
+                    bar.set_description(f"mission {engine} N=100 {domain_m:g} m")
+                    of_kind.append(
+                        run(
+                            "firefighting",
                             engine,
-                            run("crossing", engine, n, args.sim_time, args.processes, Path(tmp)),
+                            100,
+                            args.mission_sim_time,
+                            args.processes,
+                            Path(tmp),
+                            domain_m,
                         )
                     )
                     bar.update()
-                bar.set_description(f"transport ceiling N={n}")
-                processes = next(r["processes"] for m, e, r in rows if m == n and e == "ros")
-                ceiling[n] = transport_ceiling(n, processes)
-                bar.update()
-            # the mission on the 100 m domain in both engines, then through the graph on a
-            # 200 m one (a field four times the size)
-            for engine, domain_m in (
-                (("inprocess", 100.0), ("ros", 100.0), ("ros", 200.0))
-                if args.mission_sim_time
-                else ()
-            ):
-                bar.set_description(f"mission {engine} N=100 {domain_m:g} m")
-                result = run(
-                    "firefighting",
-                    engine,
-                    100,
-                    args.mission_sim_time,
-                    args.processes,
-                    Path(tmp),
-                    domain_m,
-                )
-                mission.append((100, engine if domain_m == 100.0 else "ros 200 m", result))
-                bar.update()
+            mission = [
+                (100, engine if domain_m == 100.0 else "ros 200 m", fastest(of_kind))
+                for (engine, domain_m), of_kind in missions.items()
+            ]
             for n in args.scaling_drones:
                 for engine in ("inprocess", "ros"):
                     bar.set_description(f"scaled crossing {engine} N={n}")

@@ -331,10 +331,17 @@ class _Spliced:
 
     def payload(self, raw: bytes) -> tuple[int, bytes] | None:
         """(stamp in ns, or 0 if not stamped; the items' bytes) of bytes that
-        match the template of their size, else None."""
-        count = self._count_of(len(raw))
-        if count is None:
+        match the template of their size, else None. Fast DDS delivers a
+        message padded to a multiple of 4 bytes (a cloud of 100 poses: 3340
+        bytes, 3337 as rclpy serializes it); the padding is not read."""
+        for padding in range(4 if len(raw) % 4 == 0 else 1):
+            count = self._count_of(len(raw) - padding)
+            if count is not None:
+                break
+        else:
             return None
+        if padding:
+            raw = raw[: len(raw) - padding]
         template, data_at, fixed = self._cut(count)
         if not _matches(raw, template, fixed):
             return None
