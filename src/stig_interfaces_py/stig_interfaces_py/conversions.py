@@ -34,7 +34,7 @@ the object, with the same checks.
 The mission adds:
 - the fire's temperature field, a sensor_msgs/Image ny x nx, 64FC1 (K), row 0
   the southern edge, stamped with the sim time it is valid at (raw, like the
-  signals: 320 kB a tick);
+  signals: 320 kB at 10 Hz of sim time);
 - a host's reports, a std_msgs/Float64MultiArray table: dim[0] "drone" (one
   row per drone), dim[1] labelled with the record's field names, comma
   separated (records.REPORT_FIELDS), so `ros2 topic echo` reads as a table;
