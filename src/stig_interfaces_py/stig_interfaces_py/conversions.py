@@ -148,11 +148,6 @@ class _CdrLayout:
         self.field(4)
         self.at += len(text.encode()) + 1  # the characters and their NUL
 
-    def sequence(self, count: int, item_size: int) -> int:
-        """A sequence's length, then its items; returns the items' absolute offset."""
-        self.field(4)
-        return self.field(item_size) if count else _ENCAPSULATION + self.at
-
     def message(self, msg) -> dict[str, int]:
         """Places every field of a message object, nested messages and
         sequences included; returns each top-level field's absolute offset
@@ -195,30 +190,17 @@ def _fixed_spans(template: bytes, variable: list[tuple[int, int]]) -> list[tuple
 
 class ImageCodec:
     """Serialized 64FC1 Images of one size in frame "world": stamp, then
-    constant fields, then the data bytes at the end. The offsets follow
-    sensor_msgs/Image's fields under the CDR alignment rules."""
+    constant fields, then the data bytes at the end (the layout of
+    image_message's, as _Spliced finds it)."""
 
     def __init__(self, height: int, width: int):
         self.shape = (height, width)
-        self.template = serialize_message(image_message(np.zeros(self.shape)))
-        cdr = _CdrLayout()
-        stamp_at = cdr.field(4)
-        cdr.field(4)  # header.stamp
-        cdr.string(FRAME)
-        cdr.field(4), cdr.field(4)  # height, width
-        cdr.string(FLOAT_ENCODING)
-        cdr.field(1), cdr.field(4)  # is_bigendian, step
-        self.data_at = cdr.sequence(height * width * 8, 1)
-        if stamp_at != _STAMP_AT or self.data_at + 8 * height * width != len(self.template):
-            raise RuntimeError(
-                f"sensor_msgs/Image serializes to {len(self.template)} bytes, not as the CDR "
-                "layout "
-                f"computed here ({self.data_at} + {8 * height * width})"
-            )
-        self.fixed = _fixed_spans(
-            self.template,
-            [(_STAMP_AT, _STAMP_AT + 8), *cdr.padding, (self.data_at, len(self.template))],
+        layout = _Spliced(
+            lambda payload: image_message(np.frombuffer(payload).reshape(self.shape)),
+            8,
+            count=height * width,
         )
+        self.template, self.data_at, self.fixed = layout.layout(height * width)
         self._fixed_mask = np.zeros(len(self.template), dtype=bool)
         for start, stop, _ in self.fixed:
             self._fixed_mask[start:stop] = True
@@ -285,9 +267,9 @@ class _Spliced:
         self._build, self.item_size, self._stamped = build, item_size, stamped
         self._count = count
         self._cuts: dict[int, tuple[bytes, int, list]] = {}
-        self._sizes = {c: len(self._cut(c)[0]) for c in ((0, 1) if count is None else (count,))}
+        self._sizes = {c: len(self.layout(c)[0]) for c in ((0, 1) if count is None else (count,))}
 
-    def _cut(self, count: int) -> tuple[bytes, int, list]:
+    def layout(self, count: int) -> tuple[bytes, int, list]:
         """(the template, where its items start, its fixed spans) for `count` items."""
         cut = self._cuts.get(count)
         if cut is None:
@@ -313,7 +295,7 @@ class _Spliced:
         return cut
 
     def encode(self, payload: bytes, nanoseconds: int = 0) -> bytes:
-        template, data_at, _ = self._cut(len(payload) // self.item_size)
+        template, data_at, _ = self.layout(len(payload) // self.item_size)
         parts = [template[:data_at], payload, template[data_at + len(payload) :]]
         if self._stamped:
             stamp = serialized_stamp(nanoseconds)
@@ -342,19 +324,26 @@ class _Spliced:
             return None
         if padding:
             raw = raw[: len(raw) - padding]
-        template, data_at, fixed = self._cut(count)
+        template, data_at, fixed = self.layout(count)
         if not _matches(raw, template, fixed):
             return None
         stamp = _stamp_of(raw) if self._stamped else 0
         return stamp, raw[data_at : data_at + count * self.item_size]
 
 
-def _message_of(raw: bytes, msg_type):
-    """The message object of serialized bytes, or None if they are not one."""
-    try:
-        return deserialize_message(raw, msg_type)
-    except RuntimeError:  # rclpy's RMWError: Fast CDR could not read them
-        return None
+def _read(msg, layout: _Spliced, msg_type, read_object) -> tuple[int, bytes] | None:
+    """(stamp in ns or 0, payload) of a message object, by read_object's
+    checks, or of its serialized bytes: in place if they have `layout`, else
+    through the object (another serializer's bytes), or None."""
+    if isinstance(msg, bytes):
+        in_place = layout.payload(msg)
+        if in_place is not None:
+            return in_place
+        try:
+            msg = deserialize_message(msg, msg_type)
+        except RuntimeError:  # rclpy's RMWError: Fast CDR could not read them
+            return None
+    return read_object(msg)
 
 
 # Per dimension: the signal's codec, and its samples as a struct.
@@ -473,21 +462,22 @@ def read_reports(msg: Float64MultiArray | bytes) -> np.ndarray | None:
     """REPORT rows of a host's reports (the message or its serialized
     bytes), or None unless laid out exactly as table_message writes them
     and finite."""
-    spliced = _spliced_table(REPORT).payload(msg) if isinstance(msg, bytes) else None
-    if spliced is not None:
-        data = spliced[1]
-    else:
-        msg = _message_of(msg, Float64MultiArray) if isinstance(msg, bytes) else msg
-        rows, fields = msg.layout.dim[0].size if msg and msg.layout.dim else 0, len(REPORT.names)
-        if msg is None or (
+
+    def read_object(msg: Float64MultiArray) -> tuple[int, bytes] | None:
+        rows, fields = msg.layout.dim[0].size if msg.layout.dim else 0, len(REPORT.names)
+        if (
             _labels(msg)
             != [("drone", rows, rows * fields), (",".join(REPORT.names), fields, fields)]
             or msg.layout.data_offset != 0
             or len(msg.data) != rows * fields
         ):
             return None
-        data = msg.data
-    table = np.frombuffer(data, dtype=REPORT)
+        return 0, msg.data
+
+    read = _read(msg, _spliced_table(REPORT), Float64MultiArray, read_object)
+    if read is None:
+        return None
+    table = np.frombuffer(read[1], dtype=REPORT)
     return table if _finite(table) else None
 
 
@@ -528,19 +518,20 @@ def read_command(msg: Float64MultiArray | bytes, drones: int) -> tuple[np.void, 
     command or its serialized bytes, or None unless laid out exactly as
     command_message writes it and finite."""
     fields = len(COMMAND.names)
-    spliced = _spliced_command(drones).payload(msg) if isinstance(msg, bytes) else None
-    if spliced is not None:
-        data = spliced[1]
-    else:
-        msg = _message_of(msg, Float64MultiArray) if isinstance(msg, bytes) else msg
-        if msg is None or (
+
+    def read_object(msg: Float64MultiArray) -> tuple[int, bytes] | None:
+        if (
             _labels(msg) != [(",".join(COMMAND.names), fields, fields), ("land", drones, drones)]
             or msg.layout.data_offset != 0
             or len(msg.data) != fields + drones
         ):
             return None
-        data = msg.data
-    values = np.frombuffer(data, dtype=np.float64)
+        return 0, msg.data
+
+    read = _read(msg, _spliced_command(drones), Float64MultiArray, read_object)
+    if read is None:
+        return None
+    values = np.frombuffer(read[1], dtype=np.float64)
     if not _finite(values):
         return None
     return values[:fields].view(COMMAND)[0], values[fields:]
@@ -598,22 +589,21 @@ def read_cloud(msg: PointCloud2 | bytes, point: np.dtype) -> tuple[int, bytes] |
     """(stamp in ns, the points' bytes) of a cloud (the message or its
     serialized bytes) laid out exactly as cloud_message writes `point`, in
     frame "world"; else None."""
-    if isinstance(msg, bytes):
-        spliced = _spliced_cloud(point).payload(msg)
-        if spliced is not None:
-            return spliced
-        msg = _message_of(msg, PointCloud2)
-    if (
-        msg is None
-        or msg.header.frame_id != FRAME
-        or msg.height != 1
-        or msg.is_bigendian
-        or msg.point_step != point.itemsize
-        or len(msg.data) != msg.width * point.itemsize
-        or [(f.name, f.offset, f.datatype, f.count) for f in msg.fields] != _cloud_layout(point)
-    ):
-        return None
-    return stamp_nanoseconds(msg.header.stamp), bytes(msg.data)
+
+    def read_object(msg: PointCloud2) -> tuple[int, bytes] | None:
+        if (
+            msg.header.frame_id != FRAME
+            or msg.height != 1
+            or msg.is_bigendian
+            or msg.point_step != point.itemsize
+            or len(msg.data) != msg.width * point.itemsize
+            or [(f.name, f.offset, f.datatype, f.count) for f in msg.fields]
+            != _cloud_layout(point)
+        ):
+            return None
+        return stamp_nanoseconds(msg.header.stamp), bytes(msg.data)
+
+    return _read(msg, _spliced_cloud(point), PointCloud2, read_object)
 
 
 # Water drops of one tick: float64 x, y (m) and mass_kg.
