@@ -635,7 +635,9 @@ def test_foreign_messages_on_the_lockstep_topics_change_nothing(
     )
     intruder.start()
     try:
-        proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "2")
+        # Unsigned, so the messages reach the checks behind the signature's
+        # (which a holder of the key meets too); test_signing attacks the signed graph.
+        proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "2", "--unsigned")
         out, err = proc.communicate(timeout=BOUND_S)
     finally:
         stop.set()

@@ -19,6 +19,7 @@ import pytest
 from scripts_run import SPAWN
 from stig_bringup.engine.inprocess import run_inprocess
 from stig_interfaces_py.model.config import load_config
+from stig_interfaces_py.runtime.signing import write_key
 
 ADDRESSES = ("10.231.77.1", "10.231.77.2")  # only inside the two namespaces
 BOUND_S = 300.0  # fails a run that hangs; a healthy one ends long before
@@ -93,6 +94,11 @@ def test_a_host_on_a_second_machine_joins_the_graph_and_the_run_equals_the_inpro
     scenario = tmp_path / "crossing.yaml"
     scenario.write_text("scenario: crossing\ndrones: 6\nspeed: 10.0\nmax_sim_time: 40.0\n")
     output = tmp_path / "run"
+    # One key for both machines, the second's a copy (as docs/deployment.md says).
+    key, copy = tmp_path / "lockstep.key", tmp_path / "second" / "lockstep.key"
+    write_key(key)
+    copy.parent.mkdir()
+    shutil.copy(key, copy)
 
     def start(machine, *cmd):
         return reaped(
@@ -110,9 +116,19 @@ def test_a_host_on_a_second_machine_joins_the_graph_and_the_run_equals_the_inpro
         "1",
         "--output",
         str(output),
+        "--key-file",
+        str(key),
     )
     remote = start(
-        machines[1], "-m", "stig_swarm_drone.host", "--config", str(scenario), "--drones", "3-5"
+        machines[1],
+        "-m",
+        "stig_swarm_drone.host",
+        "--config",
+        str(scenario),
+        "--drones",
+        "3-5",
+        "--key-file",
+        str(copy),
     )
     out, err = graph.communicate(timeout=BOUND_S)
     assert graph.returncode == 0, err
@@ -127,3 +143,4 @@ def test_a_host_on_a_second_machine_joins_the_graph_and_the_run_equals_the_inpro
     assert run["resends"] == 0 and run["processes"] == 1
     remote_result = json.loads(remote_out.strip().splitlines()[-1])["result"]
     assert remote_result["drones"] == "3-5" and remote_result["dropped"] == [], remote_err
+    assert set(run["rejected_by_reason"].values()) == {0}

@@ -10,12 +10,15 @@ from scenarios import UNCERTAIN, tight_crossing
 from stig_bringup.engine.inprocess import run_inprocess
 from stig_interfaces_py.model.config import load_config
 from stig_interfaces_py.runtime.readiness import HOST, Announcement
+from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import POSE_POINT, cloud_message, read_poses
 from stig_interfaces_py.wire.images import decode_stencil, encode_stencil
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
 from stig_signal_world.world_node import WorldNode
 from stig_swarm_drone.drones import DroneGroup
+
+UNSIGNED = Signing(None, 30.0)  # the graph's nodes in these tests run unsigned
 
 
 def small_config(**overrides):
@@ -142,6 +145,7 @@ def impostor_host(graph, drone, answer):
         impostor,
         HOST,
         lambda: signal.get_publisher_count() > 0 and poses.get_subscription_count() > 0,
+        UNSIGNED,
         drones=[drone],
     )
     return ready

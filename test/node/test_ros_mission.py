@@ -17,6 +17,7 @@ from stig_fire_sim.model import FireModel, FireParameters
 from stig_interfaces_py.model.config import load_config
 from stig_interfaces_py.model.records import COMMAND, REPORT, Mode, Phase
 from stig_interfaces_py.runtime.readiness import FIRE, HOST, WORLD, Announcement
+from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import POSE_POINT, cloud_message, read_poses, readings_message
 from stig_interfaces_py.wire.diagnostics import phase_message
@@ -25,6 +26,8 @@ from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, t
 from stig_interfaces_py.wire.tables import command_message, read_command, table_message
 from stig_mission.supervisor_node import SupervisorNode
 from stig_signal_world.world_node import WorldNode
+
+UNSIGNED = Signing(None, 30.0)  # the graph's nodes in these tests run unsigned
 
 
 @pytest.fixture(scope="module")
@@ -152,10 +155,11 @@ class HostsProbe:
                 lambda: (
                     command.get_publisher_count() > 0 and self.reports.get_subscription_count() > 0
                 ),
+                UNSIGNED,
                 drones=ids,
             ),
-            Announcement(probe, FIRE, lambda: drops.get_publisher_count() > 0),
-            Announcement(probe, WORLD, lambda: True),
+            Announcement(probe, FIRE, lambda: drops.get_publisher_count() > 0, UNSIGNED),
+            Announcement(probe, WORLD, lambda: True, UNSIGNED),
         ]
         graph.pollers += [ready.poll for ready in self._ready]
 
@@ -210,6 +214,7 @@ def test_the_world_asks_the_next_tick_before_the_phase_and_stops_where_the_super
         host,
         HOST,
         lambda: signal.get_publisher_count() > 0 and poses.get_subscription_count() > 0,
+        UNSIGNED,
         drones=[0],
     )
     graph.pollers.append(ready.poll)

@@ -178,6 +178,26 @@ def test_pruning_by_max_step_never_drops_a_real_contact(seed):
     np.testing.assert_array_equal(got, expected)
 
 
+@pytest.mark.parametrize("dims", [2, 3])
+@pytest.mark.parametrize("layout", ["scattered", "on a grid", "a strip", "one cell"])
+def test_the_cell_grid_finds_every_near_pair_and_no_other(dims, layout):
+    """Against every pair's distance: points at exactly the reach apart and
+    on the cells' edges included."""
+    rng = np.random.default_rng(dims)
+    n, reach = 300, 1.0
+    points = {
+        "scattered": lambda: rng.uniform(-20.0, 20.0, (n, dims)),
+        "on a grid": lambda: np.round(rng.uniform(0.0, 8.0, (n, dims)) * 2.0) / 2.0,
+        "a strip": lambda: rng.uniform(0.0, 1.0, (n, dims)) * [1.0, 200.0, 1.0][:dims],
+        "one cell": lambda: rng.uniform(0.0, 0.9, (n, dims)),
+    }[layout]()
+    active = np.ones(n, dtype=bool)
+    got = contact_pairs(points, points, active, reach, 0.0)
+    expected = brute_force_pairs(points, points, active, reach)
+    assert len(expected) > 0
+    np.testing.assert_array_equal(got, expected)
+
+
 # ---- the world
 # --------------------------------------------------------------------------------------------
 

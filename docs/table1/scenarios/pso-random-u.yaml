@@ -79,7 +79,7 @@ mission:
   exploration_margin_m: 5.0
   recruit_spread_m: 20.0
   quiet_distance_m: 100.0
-  check_distance_m: 500.0
+  check_distance_m: 550.0
   landed_s: 60.0
   landing_priority: 6
 fire:

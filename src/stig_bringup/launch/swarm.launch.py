@@ -1,7 +1,7 @@
 """The stig-swarm graph with ROS 2 launch, for a full ROS 2 Jazzy install:
 
     ros2 launch stig_bringup swarm.launch.py [scenario:=firefighting] [drones:=100]
-        [speed:=10] [freq:=30] [hosts:=0] [output:=runs/launch]
+        [speed:=10] [freq:=30] [hosts:=0] [output:=runs/launch] [key_file:=PATH]
 
 It starts the processes spawn_swarm.py starts (world, drone hosts and, on the
 mission, supervisor and fire), from the same scenario resolved the same way
@@ -10,7 +10,8 @@ re-runs it with the spawner. The spawner also gathers the results, draws
 the pictures and writes the recording; under launch each process prints its
 own result line, and the launch ends when the world does. hosts:=0 chooses
 as the spawner does. The world holds the ROS domain's lock, so a second
-graph on the domain exits at once.
+graph on the domain exits at once. Every process signs the lockstep with
+the key of key_file:=, or with a new one in OUTPUT/lockstep.key.
 """
 
 import os
@@ -22,6 +23,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from stig_bringup.spawner.deployment import default_processes, graph_environment, split_drones
+from stig_bringup.spawner.outputs import new_key
 from stig_bringup.spawner.scenario import load_scenario
 from stig_interfaces_py.model.choices import ScenarioKind
 from stig_interfaces_py.model.config import save_config
@@ -37,6 +39,7 @@ ARGUMENTS = {
         "world's)",
     ),
     "output": ("runs/launch", "folder for scenario.yaml and the world's trajectory.npy"),
+    "key_file": ("", "the lockstep's 32-byte key (default: a new one in OUTPUT/lockstep.key)"),
 }
 
 
@@ -52,6 +55,7 @@ def _graph(context):
     output.mkdir(parents=True, exist_ok=True)
     config_file = str(output / "scenario.yaml")
     save_config(config, output / "scenario.yaml")
+    key_file = value["key_file"] or str(new_key(output))
     env = {name: os.environ.get(name, default) for name, default in graph_environment().items()}
     hosts = int(value["hosts"]) or default_processes(config["drones"])
 
@@ -61,7 +65,7 @@ def _graph(context):
             executable=executable,
             output="screen",
             additional_env=env,
-            arguments=["--config", config_file, *arguments],
+            arguments=["--config", config_file, "--key-file", key_file, *arguments],
             **options,
         )
 

@@ -14,7 +14,7 @@ from stig_interfaces_py.runtime.process import declare_run_parameters, run_node_
 
 
 def run(process, args, config) -> dict:
-    node = process.add(FireNode(config))
+    node = process.add(FireNode(config, signing=process.signing))
     declare_run_parameters(node, config, args.config)
     process.spin(until=lambda: node.done, between_spins=node.ready.poll)
     return {**node.results, "tick": node.poured_tick}

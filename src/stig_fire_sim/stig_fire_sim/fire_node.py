@@ -61,6 +61,7 @@ from sensor_msgs.msg import Image, PointCloud2
 from stig_fire_sim.model import FireModel, FireParameters, fire_results
 from stig_interfaces_py.model.config import max_ticks
 from stig_interfaces_py.runtime.readiness import FIRE, Announcement, Roster
+from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import encode_readings, read_drops, read_poses
 from stig_interfaces_py.wire.diagnostics import fire_status_texts, read_phase
@@ -77,9 +78,10 @@ FIELD_RATE_HZ = 10.0
 class FireNode(Node):
     """Owns a FireModel and steps it once per tick of the mission."""
 
-    def __init__(self, config: dict, **node_kwargs) -> None:
+    def __init__(self, config: dict, signing: Signing | None = None, **node_kwargs) -> None:
         super().__init__("fire", **node_kwargs)
         self.freq = config["freq"]
+        signing = self.signing = signing or Signing(None, self.freq)
         self.period_s = 1.0 / self.freq
         mission = config["mission"]
         self.drop_radius_m = mission["drop_radius_m"]
@@ -98,20 +100,29 @@ class FireNode(Node):
         self._status_pub = self.create_publisher(DiagnosticStatus, topics.FIRE_STATUS, qos.METRICS)
         self._drones, self._bound = config["drones"], 3.0 * config["domain_size"]
         self._held = []  # probes of the tick after the fire's: answered after its next step
-        self._drops_sub = self.create_subscription(
-            PointCloud2, topics.FIRE_WATER_DROPS, self._on_drops, qos.LOCKSTEP, raw=True
+        self._drops_sub = signing.subscription(
+            self, PointCloud2, topics.FIRE_WATER_DROPS, self._on_drops, qos.LOCKSTEP
         )
-        self._probes_sub = self.create_subscription(
+        self._probes_sub = signing.subscription(
+            self,
             PointCloud2,
             topics.FIRE_PROBES,
             self._on_probe,
             qos.lockstep_gather(self._drones),
-            raw=True,
         )
-        self._readings_pub = self.create_publisher(PointCloud2, topics.FIRE_READINGS, qos.LOCKSTEP)
-        self.create_subscription(DiagnosticArray, topics.MISSION_PHASE, self._on_phase, qos.PHASE)
-        self.roster = Roster(self, self._drones)
-        self.ready = Announcement(self, FIRE, self._matched)
+        self._readings_pub = signing.publisher(
+            self, PointCloud2, topics.FIRE_READINGS, qos.LOCKSTEP
+        )
+        signing.subscription(
+            self,
+            DiagnosticArray,
+            topics.MISSION_PHASE,
+            self._on_phase,
+            qos.PHASE_READER,
+            raw=False,
+        )
+        self.roster = Roster(self, self._drones, signing)
+        self.ready = Announcement(self, FIRE, self._matched, signing)
         self._step_and_publish()
 
     def _matched(self) -> bool:

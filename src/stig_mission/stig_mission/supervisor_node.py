@@ -52,12 +52,13 @@ from stig_interfaces_py.model.records import (
 )
 from stig_interfaces_py.runtime.process import declare_run_parameters, run_node_process
 from stig_interfaces_py.runtime.readiness import Roster
+from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import encode_drops
 from stig_interfaces_py.wire.diagnostics import phase_message, status_values
 from stig_interfaces_py.wire.images import ImageCodec, decode_temperature
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
-from stig_interfaces_py.wire.tables import encode_command, read_reports
+from stig_interfaces_py.wire.tables import encode_command, read_reports, reports_tick
 from stig_mission.results import MissionRecord, Timeline, mission_results
 from stig_mission.supervisor import Supervisor
 
@@ -65,9 +66,10 @@ WATCHDOG_PERIOD_S = 0.05
 
 
 class SupervisorNode(Node):
-    def __init__(self, config: dict, **node_kwargs):
+    def __init__(self, config: dict, signing: Signing | None = None, **node_kwargs):
         super().__init__("supervisor", **node_kwargs)
         n = config["drones"]
+        signing = self.signing = signing or Signing(None, config["freq"])
         self.settings = LockstepSettings.from_config(config)
         self.freq = config["freq"]
         self.period_s = 1.0 / self.freq
@@ -80,7 +82,7 @@ class SupervisorNode(Node):
         self.rejected = 0
         self.foreign_writers: set[str] = set()
         self.round = AskRound(n, self.settings)
-        self.roster = Roster(self, n)
+        self.roster = Roster(self, n, signing)
         self._bound = 3.0 * config["domain_size"]
         self._rows = np.zeros(n, dtype=REPORT)  # each drone's newest report
         self.reports = None  # the reports the phase machine last took
@@ -95,18 +97,21 @@ class SupervisorNode(Node):
         self._drops = None  # the last drops message, kept for asking again
         self._created = time.monotonic()
 
-        self._command_pub = self.create_publisher(
-            Float64MultiArray, topics.MISSION_COMMAND, qos.LOCKSTEP
+        self._command_pub = signing.publisher(
+            self, Float64MultiArray, topics.MISSION_COMMAND, qos.LOCKSTEP
         )
-        self._reports_sub = self.create_subscription(
+        self._reports_sub = signing.subscription(
+            self,
             Float64MultiArray,
             topics.DRONE_REPORTS,
             self._on_reports,
             qos.lockstep_gather(n),
-            raw=True,
+            tick_of=reports_tick,
         )
-        self._drops_pub = self.create_publisher(PointCloud2, topics.FIRE_WATER_DROPS, qos.LOCKSTEP)
-        self._phase_pub = self.create_publisher(DiagnosticArray, topics.MISSION_PHASE, qos.PHASE)
+        self._drops_pub = signing.publisher(
+            self, PointCloud2, topics.FIRE_WATER_DROPS, qos.LOCKSTEP
+        )
+        self._phase_pub = signing.publisher(self, DiagnosticArray, topics.MISSION_PHASE, qos.PHASE)
         self.create_subscription(
             Image, topics.FIRE_TEMPERATURE, self._on_field, qos.FIELD, raw=True
         )
@@ -314,7 +319,7 @@ def add_arguments(parser) -> None:
 
 
 def run(process, args, config) -> dict:
-    node = process.add(SupervisorNode(config))
+    node = process.add(SupervisorNode(config, signing=process.signing))
     declare_run_parameters(node, config, args.config)
     last_check = [0.0]
 

@@ -54,7 +54,9 @@ def run(process, args, config) -> dict:
             node.publish_metrics()
             node.check_writers()
 
-    node = process.add(WorldNode(config, real_time=args.real_time, on_progress=report))
+    node = process.add(
+        WorldNode(config, real_time=args.real_time, on_progress=report, signing=process.signing)
+    )
     declare_run_parameters(node, config, args.config)
     process.spin(until=lambda: node.done)
     node.stop()

@@ -37,22 +37,46 @@ def closest_approach_sq(
     return np.einsum("ij,ij->i", closest, closest)
 
 
+def _forward_offsets(dims: int) -> np.ndarray:
+    """The cell offsets that pair a cell with each neighbour once: (0, ..,
+    0) and the half of the others that is lexicographically positive."""
+    offsets = np.array(np.meshgrid(*[[-1, 0, 1]] * dims, indexing="ij")).reshape(dims, -1).T
+    first = np.argmax(offsets != 0, axis=1)  # the first nonzero coordinate
+    positive = offsets[np.arange(len(offsets)), first] > 0
+    return offsets[positive | ~offsets.any(axis=1)]
+
+
 def _near_pairs(points: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs (a, b), a < b, of the points closer than `reach`.
 
-    Sweep and prune: after sorting by x only the points within reach in x
-    are candidates, so the work grows with the pairs that are near, not with
-    N^2 (for 1000 drones, a hundredth of a full distance matrix).
+    A uniform grid of cells a little wider than `reach`: a pair that near
+    lies in one cell or in two neighbouring ones, so the candidates are the
+    pairs of each cell and of its forward neighbours, found by a binary
+    search among the points sorted by cell, and the work grows with N and
+    the pairs that are near, whatever the swarm's shape. The distance test
+    decides.
     """
-    n = len(points)
-    order = np.argsort(points[:, 0], kind="stable")
-    xs = points[order, 0]
-    # A slightly wider window cannot miss a pair to rounding; the distance test decides.
-    stop = np.searchsorted(xs, xs + reach * (1.0 + 1e-9), side="right")
-    counts = stop - np.arange(1, n + 1)
-    first = np.repeat(np.arange(n), counts)
-    second = first + 1 + np.arange(len(first)) - np.repeat(np.cumsum(counts) - counts, counts)
-    a, b = order[first], order[second]
+    n, dims = points.shape
+    cell = np.floor(points / (reach * (1.0 + 1e-9))).astype(np.int64)
+    cell -= cell.min(axis=0) - 1  # every neighbour's coordinate >= 0
+    size = cell.max(axis=0) + 2
+    strides = np.cumprod(np.concatenate([[1], size[:0:-1]]))[::-1]
+    order = np.argsort(cell @ strides, kind="stable")
+    keys = (cell @ strides)[order]
+    firsts, seconds = [], []
+    for offset in _forward_offsets(dims):
+        target = keys + int(offset @ strides)
+        if not offset.any():  # within the cell: each later point of it
+            lo = np.arange(1, n + 1)
+        else:
+            lo = np.searchsorted(keys, target, side="left")
+        hi = np.searchsorted(keys, target, side="right")
+        counts = np.maximum(hi - lo, 0)
+        first = np.repeat(np.arange(n), counts)
+        within = np.arange(len(first)) - np.repeat(np.cumsum(counts) - counts, counts)
+        firsts.append(first)
+        seconds.append(np.repeat(lo, counts) + within)
+    a, b = order[np.concatenate(firsts)], order[np.concatenate(seconds)]
     gap = points[a] - points[b]
     near = np.einsum("ij,ij->i", gap, gap) < reach * reach
     a, b = a[near], b[near]

@@ -31,12 +31,13 @@ from sensor_msgs.msg import Image, PointCloud2
 from stig_interfaces_py.model.choices import ScenarioKind
 from stig_interfaces_py.model.config import max_step, max_ticks
 from stig_interfaces_py.model.lockstep import AskRound, LockstepSettings
-from stig_interfaces_py.runtime.publishing import raw_writer
 from stig_interfaces_py.runtime.readiness import WORLD, Announcement, Roster
+from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import read_poses
 from stig_interfaces_py.wire.diagnostics import read_phase, status_values
 from stig_interfaces_py.wire.images import encode_stencils
+from stig_interfaces_py.wire.signatures import sign_all
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
 from stig_signal_world.field import load_kernel
 from stig_signal_world.world import SignalWorld
@@ -48,9 +49,17 @@ _REACH_MARGIN = 1.0 + 1e-9
 
 
 class WorldNode(Node):
-    def __init__(self, config: dict, real_time: bool = False, on_progress=None, **node_kwargs):
+    def __init__(
+        self,
+        config: dict,
+        real_time: bool = False,
+        on_progress=None,
+        signing: Signing | None = None,
+        **node_kwargs,
+    ):
         super().__init__("world", **node_kwargs)
         n = config["drones"]
+        self.signing = signing or Signing(None, config["freq"])
         self.settings = LockstepSettings.from_config(config)
         self.freq = config["freq"]
         self.world = SignalWorld.from_config(config)
@@ -67,7 +76,7 @@ class WorldNode(Node):
         # Nodes other than the graph's hosts writing on /drone_poses.
         self.foreign_writers: set[str] = set()
         self.round = AskRound(n, self.settings)
-        self.roster = Roster(self, n)
+        self.roster = Roster(self, n, self.signing)
         self._phase_tick = -1  # the tick whose end the newest phase message is stamped with
         self._mission_finished = False
         self._bound = 3.0 * config["domain_size"]
@@ -89,29 +98,36 @@ class WorldNode(Node):
         # Once its endpoints exist (see field.sample_stencil), and before the
         # supervisor may start: it waits for this announcement.
         load_kernel()
-        self.ready = Announcement(self, WORLD, lambda: True)
+        self.ready = Announcement(self, WORLD, lambda: True, self.signing)
         self.ready.poll()  # transient local: a supervisor that comes later still hears it
 
     def _create_endpoints(self, n: int) -> None:
         """A signal writer per drone, the reader of the hosts' answers, /clock
         and /world/metrics; on the mission, the readers of the phase and the
         fire's status."""
+        signing = self.signing
         self._signal_pubs = [
-            self.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
+            signing.publisher(self, Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
             for i in range(n)
         ]
         # The node destroys these publishers only once it has stopped spinning.
-        self._signal_writers = [raw_writer(pub) for pub in self._signal_pubs]
-        self._poses_sub = self.create_subscription(
-            PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(n), raw=True
+        self._signal_writers = [pub.write for pub in self._signal_pubs]
+        self._signal_signatures = [pub.signature for pub in self._signal_pubs]
+        self._poses_sub = signing.subscription(
+            self, PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(n)
         )
         self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, qos.CLOCK)
         self._metrics_pub = self.create_publisher(
             DiagnosticStatus, topics.WORLD_METRICS, qos.METRICS
         )
         if self.mission:
-            self.create_subscription(
-                DiagnosticArray, topics.MISSION_PHASE, self._on_phase, qos.PHASE
+            signing.subscription(
+                self,
+                DiagnosticArray,
+                topics.MISSION_PHASE,
+                self._on_phase,
+                qos.PHASE_READER,
+                raw=False,
             )
             self.create_subscription(
                 DiagnosticStatus, topics.FIRE_STATUS, self._on_fire_status, qos.METRICS
@@ -166,8 +182,11 @@ class WorldNode(Node):
             return
         stamp = tick_nanoseconds(self.world.tick, self.freq)
         samples = self.world.samples_at(asked, self.world.position[flying])
-        writers = self._signal_writers
-        for i, signal in zip(asked.tolist(), encode_stencils(samples, stamp)):
+        writers, asked_ids = self._signal_writers, asked.tolist()
+        signals = encode_stencils(samples, stamp)
+        if self.signing.key is not None:
+            signals = sign_all([self._signal_signatures[i] for i in asked_ids], signals)
+        for i, signal in zip(asked_ids, signals):
             self._signals[i] = signal
             writers[i](signal)
         self.round.start(asked)  # once all are out: answers run only after this callback
@@ -294,7 +313,7 @@ class WorldNode(Node):
             self._complete_if_answered()
         else:
             for i in drones.tolist():
-                self._signal_pubs[i].publish(self._signals[i])
+                self._signal_writers[i](self._signals[i])  # signed already
 
     def _finish_if_over(self, asked: np.ndarray) -> bool:
         if len(asked) and self.world.tick < self.last_tick:

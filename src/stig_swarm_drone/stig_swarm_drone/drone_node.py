@@ -25,9 +25,11 @@ from stig_interfaces_py.model.lockstep import Collect, LockstepSettings
 from stig_interfaces_py.model.places import stencil_shape
 from stig_interfaces_py.runtime.process import LEAN_NODE
 from stig_interfaces_py.runtime.readiness import HOST, Announcement
+from stig_interfaces_py.runtime.signing import Signing, type_name
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, pose_altitude
 from stig_interfaces_py.wire.images import decode_stencil, decode_stencils, stencil_stamp
+from stig_interfaces_py.wire.signatures import Refusal, TopicSignature, check_all
 from stig_interfaces_py.wire.stamps import (
     STAMP_BYTES,
     nanoseconds_tick,
@@ -46,6 +48,7 @@ class DroneNode(Node):
         )
         self._host = host
         self._row = row
+        # Raw: its host checks the tick's signals, signatures included, together.
         self.signal = self.create_subscription(
             Image, topics.SIGNAL, self._on_signal, qos.LOCKSTEP, raw=True
         )
@@ -59,14 +62,23 @@ class DroneNode(Node):
             throttle_duration_sec=1.0,
         )
 
+    def refuse(self, reason: Refusal) -> None:
+        self._host.signing.refused[reason] += 1
+        self.get_logger().error(
+            f"refused a {self.signal.topic_name} message: {reason.value}",
+            throttle_duration_sec=1.0,
+        )
+
 
 class PoseAnswers:
     """A host's answers to the world on /drone_poses: a PointCloud2 per tick,
     one point (x, y, z, drone) per drone it stepped, its pose one period
     later. A drone asked again gets its answer again, alone."""
 
-    def __init__(self, node: Node, ids: np.ndarray, freq: float, flight_altitude: float):
-        self.publisher = node.create_publisher(PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
+    def __init__(
+        self, node: Node, ids: np.ndarray, freq: float, flight_altitude: float, signing: Signing
+    ):
+        self.publisher = signing.publisher(node, PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
         self._freq = freq
         self._flight_altitude = flight_altitude
         self.tick = np.full(len(ids), -1)  # each drone's last answered tick
@@ -104,9 +116,12 @@ class Host:
     dropped, and the others go on; a dropped drone answers nothing more.
     """
 
-    def __init__(self, config: dict, ids, drones: DroneGroup, **node_kwargs):
+    def __init__(
+        self, config: dict, ids, drones: DroneGroup, signing: Signing | None, **node_kwargs
+    ):
         ids = np.asarray(list(ids), dtype=np.int64)
         self.drones = drones
+        self.signing = signing or Signing(None, config["freq"])
         self.freq = config["freq"]
         self.altitude = config["swarm"]["altitude"]
         self._work_on(0)  # self.tick: the tick being worked on
@@ -114,12 +129,23 @@ class Host:
         dims = config["dimensions"]
         self.nodes = [DroneNode(self, row, int(i), **node_kwargs) for row, i in enumerate(ids)]
         self.host_node = Node(topics.host_node_name(ids[0], ids[-1]), **node_kwargs)
-        self.answers = PoseAnswers(self.host_node, ids, self.freq, self.altitude)
+        self.answers = PoseAnswers(self.host_node, ids, self.freq, self.altitude, self.signing)
         self.signals = Collect(len(ids), LockstepSettings.from_config(config))
         self._dims = dims
         self._raw_signals: list[bytes | None] = [None] * len(ids)
+        # Signed: each drone's signature, and the signals of the tick that
+        # came after its first, in case the first is refused.
+        self._signatures = (
+            None
+            if self.signing.key is None
+            else [
+                TopicSignature(self.signing.key, node.signal.topic_name, type_name(Image))
+                for node in self.nodes
+            ]
+        )
+        self._later: list[list[bytes]] = [[] for _ in ids]
         self._samples = np.zeros((len(ids), *stencil_shape(dims)))
-        self.ready = Announcement(self.host_node, HOST, self.matched, drones=ids)
+        self.ready = Announcement(self.host_node, HOST, self.matched, self.signing, drones=ids)
         self._plan()
 
     @property
@@ -143,33 +169,71 @@ class Host:
 
     def submit(self, row: int, raw: bytes) -> None:
         """A drone's signal, serialized; those of the tick are checked in
-        full once they have all come. One stamped as the world stamps the
-        tick is taken on a byte comparison: this runs for every signal."""
+        full, signatures included, once they have all come. One stamped as
+        the world stamps the tick is taken on a byte comparison: this runs
+        for every signal (the stamp lies before the signature)."""
         if raw[STAMP_BYTES] != self._stamp:
-            stamp = stencil_stamp(raw, self._dims)
-            tick = None if stamp is None else nanoseconds_tick(stamp, self.freq)
-            if tick is None or (tick < self.tick and decode_stencil(raw, self._dims) is None):
-                self.nodes[row].reject()
-                return
-            if tick < self.tick:
-                self.answers.repeat(row, tick)  # asked again
-            if tick != self.tick:
-                return
-        if self.waiting_for[row] and self.signals.add(row):
+            raw = self._other_stamp(row, raw)
+        if raw is None or not self.waiting_for[row]:
+            return
+        if self.signals.add(row):
             self._raw_signals[row] = raw
             self.missing -= 1
             if self.missing == 0:
                 self._signals_in()
+        elif self._signatures is not None and len(self._later[row]) < qos.LOCKSTEP.depth:
+            self._later[row].append(raw)  # the first may be a forgery
+
+    def _other_stamp(self, row: int, raw: bytes) -> bytes | None:
+        """A signal not stamped as the world stamps the tick, checked alone:
+        the world's repeat of the tick before (answered again), one of this
+        tick stamped otherwise (taken, checked), or refused (None)."""
+        unsigned = raw if self._signatures is None else self._signatures[row].check(raw)
+        if type(unsigned) is Refusal:
+            self.nodes[row].refuse(unsigned)
+            return None
+        stamp = stencil_stamp(unsigned, self._dims)
+        tick = None if stamp is None else nanoseconds_tick(stamp, self.freq)
+        if tick == self.tick:
+            return raw  # checked again with the tick's others
+        if tick is None or (tick < self.tick and decode_stencil(unsigned, self._dims) is None):
+            self.nodes[row].reject()
+        elif self._signatures is not None and tick < self.tick - 1:
+            self.nodes[row].refuse(Refusal.REPLAYED)  # the world is never two ticks behind
+        elif tick < self.tick:
+            self.answers.repeat(row, tick)  # asked again
+        return None
+
+    def _checked(self, rows: np.ndarray) -> list[bytes | None]:
+        """The tick's signals of `rows` without their signatures, checked
+        together; a refused one is replaced by the first later one that
+        checks, or None."""
+        raws = [self._raw_signals[row] for row in rows]
+        if self._signatures is None:
+            return raws
+        checked = check_all([self._signatures[row] for row in rows], raws)
+        for k, row in enumerate(rows.tolist()):
+            while type(checked[k]) is Refusal:
+                self.nodes[row].refuse(checked[k])
+                later = self._later[row]
+                checked[k] = self._signatures[row].check(later.pop(0)) if later else None
+        return checked
 
     def _signals_in(self) -> None:
-        """Every signal the tick waits for has come: decodes them together
-        (one numpy pass, not one per message) and advances; a malformed one
-        is rejected and waited for again (the world asks again)."""
+        """Every signal the tick waits for has come: checks and decodes them
+        together (one numpy pass, not one per message) and advances; a
+        refused or malformed one is waited for again (the world asks again)."""
         rows = np.flatnonzero(self.waiting_for)
-        samples, well = decode_stencils([self._raw_signals[row] for row in rows], self._dims)
+        checked = self._checked(rows)
+        signed = np.array([raw is not None for raw in checked], dtype=bool)
+        samples, well = decode_stencils(
+            [raw if raw is not None else self._raw_signals[rows[0]] for raw in checked],
+            self._dims,
+        )
+        for row in rows[signed & ~well]:
+            self.nodes[row].reject()
+        well &= signed
         if not well.all():
-            for row in rows[~well]:
-                self.nodes[row].reject()
             self.signals.discard(rows[~well])
             self.missing += int(np.count_nonzero(~well))
             return
@@ -201,14 +265,17 @@ class Host:
     def _next_tick(self) -> None:
         self._work_on(self.tick + 1)
         self.signals.reset()
+        for later in self._later:
+            later.clear()
         self._plan()
 
 
 class DroneHost(Host):
     """A crossing's drone host: its airborne drones fly to their goals."""
 
-    def __init__(self, config: dict, ids, **node_kwargs):
-        super().__init__(config, ids, DroneGroup.from_config(config, list(ids)), **node_kwargs)
+    def __init__(self, config: dict, ids, signing: Signing | None = None, **node_kwargs):
+        drones = DroneGroup.from_config(config, list(ids))
+        super().__init__(config, ids, drones, signing, **node_kwargs)
 
     def expected(self) -> np.ndarray:
         return self.drones.airborne & ~self.dropped

@@ -39,7 +39,8 @@ def run(process, args, config) -> dict:
             f"drones {args.drones.start}-{args.drones.stop - 1} exceed the scenario's "
             f"{config['drones']}"
         )
-    host = (MissionHost if ScenarioKind.of(config).mission else DroneHost)(config, args.drones)
+    kind = MissionHost if ScenarioKind.of(config).mission else DroneHost
+    host = kind(config, args.drones, signing=process.signing)
     for node in host.all_nodes:
         process.add(node)
     declare_run_parameters(

@@ -29,10 +29,11 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64MultiArray
 
 from stig_interfaces_py.model.records import Phase, command_problem
+from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, pose_altitude, read_readings
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds
-from stig_interfaces_py.wire.tables import encode_table, read_command
+from stig_interfaces_py.wire.tables import command_tick, encode_table, read_command
 from stig_swarm_drone.drone_node import Host
 from stig_swarm_drone.firefighting import MissionDrones
 
@@ -42,8 +43,9 @@ class MissionHost(Host):
     of them decide together, so a tick waits for every live drone's signal,
     the tick's command and the fire's readings."""
 
-    def __init__(self, config: dict, ids, **node_kwargs):
-        super().__init__(config, ids, MissionDrones.from_config(config, list(ids)), **node_kwargs)
+    def __init__(self, config: dict, ids, signing: Signing | None = None, **node_kwargs):
+        drones = MissionDrones.from_config(config, list(ids))
+        super().__init__(config, ids, drones, signing, **node_kwargs)
         self._swarm = config["drones"]
         self._temperature = None  # under each drone at (tick + 1) / f, once the fire answered
         self._probe = None  # where the drones are after the tick's move, asked of the fire
@@ -51,21 +53,21 @@ class MissionHost(Host):
         self._command = None
         self._stepped = False
         self._reports = None  # the last reports message, for a repeated command
-        self._reports_pub = self.host_node.create_publisher(
-            Float64MultiArray, topics.DRONE_REPORTS, qos.LOCKSTEP
+        node, signing, swarm = self.host_node, self.signing, self._swarm
+        self._reports_pub = signing.publisher(
+            node, Float64MultiArray, topics.DRONE_REPORTS, qos.LOCKSTEP
         )
-        self._command_sub = self.host_node.create_subscription(
-            Float64MultiArray, topics.MISSION_COMMAND, self._on_command, qos.LOCKSTEP, raw=True
+        self._command_sub = signing.subscription(
+            node,
+            Float64MultiArray,
+            topics.MISSION_COMMAND,
+            self._on_command,
+            qos.LOCKSTEP,
+            tick_of=lambda checked: command_tick(checked, swarm),
         )
-        self._probes_pub = self.host_node.create_publisher(
-            PointCloud2, topics.FIRE_PROBES, qos.LOCKSTEP
-        )
-        self._readings_sub = self.host_node.create_subscription(
-            PointCloud2,
-            topics.FIRE_READINGS,
-            self._on_readings,
-            qos.lockstep_gather(self._swarm),
-            raw=True,
+        self._probes_pub = signing.publisher(node, PointCloud2, topics.FIRE_PROBES, qos.LOCKSTEP)
+        self._readings_sub = signing.subscription(
+            node, PointCloud2, topics.FIRE_READINGS, self._on_readings, qos.lockstep_gather(swarm)
         )
 
     def matched(self) -> bool:

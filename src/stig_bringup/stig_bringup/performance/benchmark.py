@@ -17,7 +17,10 @@ It also measures the transport's own ceiling: the same lockstep of a signal
 per drone and an answer per host, on the same topics and QoS, with no
 computation at all (hosts echo fixed poses), and the CPU time that costs a
 tick; and times the world's kernels and the fire model's step alone.
-`--codecs` measures the hand-written codecs instead (performance.codecs).
+`--codecs` measures the hand-written codecs instead (performance.codecs);
+`--signing` the signed lockstep's cost instead: the crossing through the
+graph signed and `--unsigned` at each N of --drones, interleaved, and what
+signing and checking one message costs.
 
 The runs behind a ratio (the crossings, their ceilings and the missions)
 are repeated in interleaved rounds, and each row is its fastest run, with
@@ -58,8 +61,9 @@ def run(
     processes: int | None,
     folder: Path,
     domain_m: float = 100.0,
+    unsigned: bool = False,
 ) -> dict:
-    output = folder / f"{scenario}-{engine}-{drones}-{domain_m:g}m"
+    output = folder / f"{scenario}-{engine}-{drones}-{domain_m:g}m{'-unsigned' * unsigned}"
     if domain_m != 100.0:
         scenario_file = folder / f"{scenario}-{domain_m:g}m.yaml"
         scenario_file.write_text(f"scenario: {scenario}\ndomain_size: {domain_m}\n")
@@ -85,6 +89,8 @@ def run(
     ]
     if processes and engine == "ros":
         cmd += ["--processes", str(processes)]
+    if unsigned:
+        cmd.append("--unsigned")
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     done = subprocess.run(
@@ -438,6 +444,12 @@ def parse_args(argv=None):
         "(default: scaling.png)",
     )
     parser.add_argument(
+        "--signing",
+        action="store_true",
+        help="instead: the crossing through the graph signed and unsigned at each N of "
+        "--drones (--repeats interleaved rounds), and the cost of one signature",
+    )
+    parser.add_argument(
         "--codecs",
         action="store_true",
         help="instead: each hand-written codec against rclpy's and rosbags' serialization, "
@@ -517,6 +529,67 @@ def _scaling(args, folder: Path, bar) -> list:
     return scaling
 
 
+def signature_costs(repeats: int = 20000) -> list[str]:
+    """What signing and checking one message costs, for a signal and for a
+    host's answer of 50 poses, timed alone."""
+    from stig_interfaces_py.wire.signatures import TopicSignature
+
+    poses = np.zeros(50, dtype=POSE_POINT)
+    messages = {
+        "a signal": (
+            "/drone_000/signal",
+            "sensor_msgs/msg/Image",
+            encode_stencil(np.ones((3, 3)), 0),
+        ),
+        "50 poses": ("/drone_poses", "sensor_msgs/msg/PointCloud2", encode_cloud(poses, 0)),
+    }
+    lines = []
+    for what, (topic, type_name, raw) in messages.items():
+        signature = TopicSignature(bytes(32), topic, type_name)
+        signed = signature.sign(raw)
+        sign = mean_seconds(lambda s=signature, r=raw: s.sign(r), repeats) * 1e6
+        check = mean_seconds(lambda s=signature, r=signed: s.check(r), repeats) * 1e6
+        lines.append(
+            f"signature of {what} ({len(raw)} bytes): signing {sign:.2f} us, checking "
+            f"{check:.2f} us"
+        )
+    return lines
+
+
+def _signing(args) -> list[str]:
+    """The crossing through the graph, signed and unsigned, at each N."""
+    results = {(n, unsigned): [] for n in args.drones for unsigned in (False, True)}
+    with (
+        tempfile.TemporaryDirectory() as tmp,
+        tqdm(total=len(results) * args.repeats, unit="run", file=sys.stderr) as bar,
+    ):
+        for _ in range(args.repeats):
+            for (n, unsigned), of_kind in results.items():
+                bar.set_description(f"crossing N={n} {'unsigned' if unsigned else 'signed'}")
+                of_kind.append(
+                    run(
+                        "crossing",
+                        "ros",
+                        n,
+                        args.sim_time,
+                        args.processes,
+                        Path(tmp),
+                        unsigned=unsigned,
+                    )
+                )
+                bar.update()
+    lines = [f"crossing through the graph, f = 30 Hz, v = 10 m/s, {args.sim_time:g} s simulated"]
+    for n in args.drones:
+        signed, unsigned = fastest(results[n, False]), fastest(results[n, True])
+        rate = ticks_per_second(signed), ticks_per_second(unsigned)
+        lines.append(
+            f"N = {n}: signed {rate[0]:.1f} ticks/s (slowest {signed['slowest_ticks_s']:.1f}), "
+            f"unsigned {rate[1]:.1f} (slowest {unsigned['slowest_ticks_s']:.1f}): signing "
+            f"costs {1.0 - rate[0] / rate[1]:.1%} of the ticks/s"
+        )
+    return lines + signature_costs()
+
+
 def _print_report(args, rows, ceiling, mission, scaling) -> None:
     print(f"crossing scenario, f = 30 Hz, v = 10 m/s, {args.sim_time:g} s simulated per run")
     rate = print_rows(rows)
@@ -566,6 +639,10 @@ def main(argv=None) -> int:
     try:
         if args.codecs:
             for line in measure_codecs(run, args.repeats):
+                print(line)
+            return 0
+        if args.signing:
+            for line in _signing(args):
                 print(line)
             return 0
         runs = args.repeats * (3 * len(args.drones) + (3 if args.mission_sim_time else 0))

@@ -9,6 +9,7 @@ from stig_bringup.spawner.scenario import load_scenario
 from stig_interfaces_py.model.config import ScenarioError
 from stig_interfaces_py.runtime.graph_lock import DomainBusy, domain_id, take_domain_lock
 from stig_interfaces_py.runtime.readiness import parse_drone_range
+from stig_interfaces_py.runtime.signing import KeyFileError, read_key
 from stig_interfaces_py.wire.topics import CLOCK
 from stig_swarm_drone.avoidance import Needs, avoidance_rule
 
@@ -47,6 +48,7 @@ def checked_config(args) -> dict:
         )
     if args.remote_drones is not None:
         args.remote_drones = _remote_drones(args.remote_drones, config["drones"], args.engine)
+    _check_signing(args)
     if args.foxglove is not None:
         if args.engine != "ros":
             raise InputError("--foxglove serves the graph's topics: it needs --engine ros")
@@ -129,3 +131,20 @@ def graph_already_running(wait_s: float = GRAPH_PROBE_S) -> bool:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def _check_signing(args) -> None:
+    """A key file the graph can sign with, before any process starts."""
+    if args.key_file is None and not args.unsigned:
+        return
+    if args.engine != "ros":
+        raise InputError(
+            "--key-file and --unsigned sign the graph's lockstep: they need --engine ros"
+        )
+    if args.key_file is not None and args.unsigned:
+        raise InputError("--key-file and --unsigned contradict each other: choose one")
+    if args.key_file is not None:
+        try:
+            read_key(args.key_file)
+        except KeyFileError as err:
+            raise InputError(str(err)) from None

@@ -77,6 +77,21 @@ def _what_runs(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _how_it_is_signed(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--key-file",
+        type=Path,
+        help="sign the lockstep with this 32-byte key (default: a new one in "
+        "OUTPUT/lockstep.key); a host on another machine needs a copy (docs/security.md)",
+    )
+    p.add_argument(
+        "--unsigned",
+        action="store_true",
+        help="sign nothing and take unsigned lockstep messages, for tools of your own that "
+        "drive the lockstep (docs/security.md)",
+    )
+
+
 def _how_to_watch(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--output", type=Path, help="output folder (default: runs/<scenario>-n<N>-<time>)"
@@ -109,6 +124,7 @@ def _how_to_watch(p: argparse.ArgumentParser) -> None:
 def parse_args(argv):
     p = argparse.ArgumentParser(prog=PROG, description="Run a stigmergic drone swarm scenario.")
     _what_runs(p)
+    _how_it_is_signed(p)
     _how_to_watch(p)
     return p.parse_args(argv)
 

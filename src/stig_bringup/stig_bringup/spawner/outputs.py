@@ -4,7 +4,8 @@ The folder holds scenario.yaml (written before anything starts: every
 parameter the run used), results.json, trajectory.npy, trajectories.png,
 on the mission mission.png, recording/ (a rosbag2 recording in MCAP
 storage), mission.gif with --animation, and, through the graph, logs/ (one
-log per process). docs/outputs.md says what each holds."""
+log per process) and lockstep.key (the run's signing key, for its user
+alone, unless --key-file or --unsigned). docs/outputs.md says what each holds."""
 
 import json
 import os
@@ -18,6 +19,7 @@ from stig_bringup.views.animation import ANIMATION, write_animation
 from stig_bringup.views.pictures import plot_mission, plot_trajectories
 from stig_bringup.views.rosbag import write_recording
 from stig_interfaces_py.model.config import save_config
+from stig_interfaces_py.runtime.signing import write_key
 from stig_mission.results import load_snapshots, load_timeline
 
 PROG = "spawn_swarm.py"  # the name every line the spawner prints starts with
@@ -27,6 +29,7 @@ TRAJECTORY = "trajectory.npy"
 TRAJECTORIES_PICTURE = "trajectories.png"
 MISSION_PICTURE = "mission.png"
 RECORDING = "recording"
+KEY = "lockstep.key"
 # The mission's record (the supervisor's or the in-process engine's), read
 # into mission.png and the recording, then removed.
 SNAPSHOTS = "snapshots.npz"
@@ -36,6 +39,14 @@ def prepare_output(config: dict, output: Path) -> None:
     """The output folder with the run's scenario.yaml in it; OSError if it cannot be written."""
     output.mkdir(parents=True, exist_ok=True)
     save_config(config, output / SCENARIO)
+
+
+def new_key(output: Path) -> Path:
+    """A new signing key for the run, in its folder (an earlier run's is replaced)."""
+    path = output / KEY
+    path.unlink(missing_ok=True)
+    write_key(path)
+    return path
 
 
 def write_results(path: Path, results: dict) -> None:

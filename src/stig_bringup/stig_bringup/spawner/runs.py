@@ -9,7 +9,7 @@ from tqdm import tqdm
 
 from stig_bringup.engine.inprocess import run_inprocess
 from stig_bringup.spawner.deployment import default_processes
-from stig_bringup.spawner.outputs import PROG, SCENARIO, SNAPSHOTS, TRAJECTORY
+from stig_bringup.spawner.outputs import PROG, SCENARIO, SNAPSHOTS, TRAJECTORY, new_key
 from stig_bringup.spawner.progress import Progress
 from stig_bringup.spawner.shared_memory import remove_stale_shm, shm_files
 from stig_bringup.spawner.supervision import RosRun
@@ -25,12 +25,15 @@ def run_ros(config: dict, args, output: Path, domain_lock, received: list) -> di
     shm_before = shm_files()
     remote = args.remote_drones or range(0)
     local = config["drones"] - len(remote)
+    key_file = None if args.unsigned else (args.key_file or new_key(output))
     if remote:
+        key = "" if key_file is None else f" --key-file {Path(key_file).resolve()}"
         _say(
             f"drones {remote.start}-{remote.stop - 1} wait for their host on another machine: "
             f"stig-drone-host --config {(output / SCENARIO).resolve()} "
-            f"--drones {remote.start}-{remote.stop - 1} (same ROS_DOMAIN_ID; they are lost "
-            f"after lockstep.startup_timeout_s = {config['lockstep']['startup_timeout_s']:g} s)"
+            f"--drones {remote.start}-{remote.stop - 1}{key} (copy both files there; same "
+            f"ROS_DOMAIN_ID; they are lost after lockstep.startup_timeout_s = "
+            f"{config['lockstep']['startup_timeout_s']:g} s)"
         )
     foxglove = None if args.foxglove is None else (args.foxglove_host, args.foxglove)
     if foxglove is not None:
@@ -48,6 +51,7 @@ def run_ros(config: dict, args, output: Path, domain_lock, received: list) -> di
         received,
         remote,
         foxglove,
+        key_file,
     )
     try:
         run.follow()

@@ -16,6 +16,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections import Counter
 from pathlib import Path
 
 from tqdm import tqdm
@@ -26,6 +27,7 @@ from stig_bringup.spawner.progress import Progress
 from stig_interfaces_py.model.choices import ScenarioKind
 from stig_interfaces_py.runtime.graph_lock import LOCK_FD_VARIABLE
 from stig_interfaces_py.runtime.process import CPUS_VARIABLE
+from stig_interfaces_py.wire.signatures import Refusal
 from stig_signal_world.world import SignalWorld
 
 CHILD_STOP_TIMEOUT_S = 10.0
@@ -93,6 +95,7 @@ class RosRun:
         received: list,
         remote: range = range(0),
         foxglove: tuple[str, int] | None = None,
+        key_file: Path | None = None,
     ):
         self.config = config
         self.received = received
@@ -104,6 +107,7 @@ class RosRun:
         self.processes = processes
         self._env = child_environment()
         self._config_file = output / "scenario.yaml"
+        self._key = [] if key_file is None else ["--key-file", str(key_file)]
         self.world = self._start(
             "world",
             "stig_signal_world",
@@ -149,7 +153,7 @@ class RosRun:
             env[LOCK_FD_VARIABLE] = str(pass_fds[0])
         return Child(
             name,
-            [sys.executable, "-m", module, "--config", str(self._config_file), *extra],
+            [sys.executable, "-m", module, "--config", str(self._config_file), *self._key, *extra],
             self.logs / f"{name}.log",
             self.lines,
             env,
@@ -312,6 +316,10 @@ class RosRun:
             for key in ("tick", "peak_rss_mb"):
                 part.pop(key, None)
             result.update(part)
+        refused = Counter()
+        for child in self.children:
+            refused.update((child.result or {}).get("rejected_by_reason", {}))
+        result["rejected_by_reason"] = {reason.value: refused[reason.value] for reason in Refusal}
         if self.failure:
             result["failure"] = self.failure
         return result

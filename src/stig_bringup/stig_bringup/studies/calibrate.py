@@ -360,10 +360,12 @@ class Report:
         lines = [
             "## Stage 1: the Check distance, from T alone",
             "",
-            f"T term sum((log T/T_paper)/{cal.SIGMA_LOG_T})^2 over the 7 rows at today's "
+            f"T term sum((log T/T_paper)/sigma)^2 over the 7 rows (sigma {cal.SIGMA_LOG_T}, "
+            f"{cal.SIGMA_LOG_T_FIGURE1} in row {FIGURE1_ROW}) at today's "
             f"collision values: "
             + ", ".join(f"{d:g} m: {t:.1f}" for d, t in self.timing_terms.items())
-            + f"; parabola's minimum: **{self.check_distance:g} m**.",
+            + f"; the minimum (the parabola through the grid's best and its neighbours): "
+            f"**{self.check_distance:g} m**.",
             "",
             "| check distance | " + " | ".join(f"row {r}" for r in ROWS) + " |",
             "|---|" + "---|" * len(ROWS),

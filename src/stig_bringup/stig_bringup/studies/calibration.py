@@ -20,7 +20,8 @@ under a negative binomial whose mean is the cell's rate times the paper's T,
 (c + 0.5) / t * T_paper, and whose dispersion is the seeds' alpha plus the
 rate's own uncertainty 1 / (c + 0.5) (the Gamma posterior of a Poisson rate
 under Jeffreys' prior makes the predictive count exactly this negative
-binomial); plus the T term sum ((log T / T_paper) / SIGMA_LOG_T)^2.
+binomial); plus the T term sum ((log T / T_paper) / sigma)^2, sigma 0.1 (0.075
+in Figure 1's row).
 """
 
 import hashlib
@@ -31,14 +32,17 @@ from pathlib import Path
 import numpy as np
 
 from stig_bringup.engine.inprocess import run_inprocess
-from stig_bringup.studies.study import PAPER, TABLE1
+from stig_bringup.studies.study import FIGURE1_ROW, PAPER, TABLE1
 from stig_interfaces_py.model.config import load_config, max_step
 from stig_signal_world.collisions import CollisionCounter
 
 DISTANCES = (0.3, 0.4, 0.5, 0.6, 0.8, 1.0)  # m, collision distances counted in every run
 RULES = ("onsets", "onsets_less_recontacts", "pair_ticks", "per_drone")
-SIGMA_LOG_T = 0.1  # T within 20% of the paper's is within 2 sigma
-CHECK_DISTANCES = (500.0, 750.0, 1000.0)  # m, stage 1's grid
+# T's tolerance as the issue bounds it, at 2 sigma: within 20% of the paper's
+# in every row, within 15% in Figure 1's row (the default mission).
+SIGMA_LOG_T = 0.1
+SIGMA_LOG_T_FIGURE1 = 0.075
+CHECK_DISTANCES = (500.0, 550.0, 600.0, 650.0, 750.0, 1000.0)  # m, stage 1's grid
 R_REFS = (0.05, 0.07, 0.1, 0.15)  # m, below the drone's size (0.25 m radius) as the paper asks
 SLOT_GAPS = (1.0, 2.0)  # m, the authors' 2018 grid and this project's earlier default
 SEEDS = (0, 1, 2, 3, 4)
@@ -214,8 +218,14 @@ def deviance(predictions: list[Prediction]) -> float:
     return float(2.0 * np.sum(nb_logpmf(y, y, alpha) - nb_logpmf(y, mu, alpha)))
 
 
+def row_timing_term(row: int, t: float) -> float:
+    """((log T / T_paper) / sigma)^2 of one row, sigma tighter in Figure 1's row."""
+    sigma = SIGMA_LOG_T_FIGURE1 if row == FIGURE1_ROW else SIGMA_LOG_T
+    return float((np.log(t / PAPER[row].T) / sigma) ** 2)
+
+
 def timing_term(predictions: list[Prediction]) -> float:
-    return float(sum((np.log(p.mean_t / PAPER[p.row].T) / SIGMA_LOG_T) ** 2 for p in predictions))
+    return sum(row_timing_term(p.row, p.mean_t) for p in predictions)
 
 
 @dataclass(frozen=True)
@@ -251,19 +261,23 @@ def scores(by_cell: dict, alpha_seeds: float, rows=None) -> list[Score]:
 
 
 def fit_check_distance(timing_runs: dict) -> tuple[float, dict]:
-    """Stage 1: the Check distance that minimises the T term, from a parabola
-    through the grid's three scores (clipped to the grid). timing_runs:
-    check distance -> {row: record}. Returns the value rounded to 50 m, and
-    each grid value's T term."""
+    """Stage 1: the Check distance that minimises the T term: the grid's
+    best, refined by the parabola through it and its two neighbours (T is
+    not smooth in the distance over the whole grid: one parabola through all
+    of it misses the minimum). timing_runs: check distance -> {row: record}.
+    Returns the value rounded to 50 m, and each grid value's T term."""
     terms = {
-        d: float(sum((np.log(runs[row]["T"] / PAPER[row].T) / SIGMA_LOG_T) ** 2 for row in runs))
+        d: sum(row_timing_term(row, runs[row]["T"]) for row in runs)
         for d, runs in sorted(timing_runs.items())
     }
     x, y = np.array(list(terms)), np.array(list(terms.values()))
-    a, b, _ = np.polyfit(x, y, 2)
+    at = int(np.clip(np.argmin(y), 1, len(x) - 2))
+    around = slice(at - 1, at + 2)
+    a, b, _ = np.polyfit(x[around], y[around], 2)
     best = -b / (2 * a) if a > 0 else x[np.argmin(y)]
     # To 50 m: 5 s of Check at 10 m/s, a tenth of the T term's sigma at row 2.
-    return float(50.0 * np.round(np.clip(best, x.min(), x.max()) / 50.0)), terms
+    best = np.clip(best, x[around].min(), x[around].max())
+    return float(50.0 * np.round(best / 50.0)), terms
 
 
 def exponential_b(predictions: list[Prediction]) -> float:

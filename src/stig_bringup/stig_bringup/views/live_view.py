@@ -46,11 +46,12 @@ from stig_interfaces_py.model.choices import ScenarioKind
 from stig_interfaces_py.model.places import FieldGrid
 from stig_interfaces_py.model.records import REPORT
 from stig_interfaces_py.runtime.process import run_node_process
+from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import read_poses
 from stig_interfaces_py.wire.images import ImageCodec, decode_temperature
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds
-from stig_interfaces_py.wire.tables import read_reports
+from stig_interfaces_py.wire.tables import read_reports, reports_tick
 
 VIEW_RATE_HZ = 10.0
 FIELD_RATE_HZ = 2.0
@@ -72,9 +73,10 @@ _MADE = {
 
 
 class LiveView(Node):
-    def __init__(self, config: dict, **node_kwargs):
+    def __init__(self, config: dict, signing: Signing | None = None, **node_kwargs):
         super().__init__("live_view", **node_kwargs)
         self.config = config
+        self.signing = signing or Signing(None, config["freq"])
         self.freq = config["freq"]
         self.drones = config["drones"]
         self.mission = ScenarioKind.of(config).mission
@@ -126,26 +128,32 @@ class LiveView(Node):
         """Subscribes to what the streams are made from: on the mission the
         reports (and in 3D the poses, for the heights), on a crossing the
         poses; the forwarded topics; the fire's field."""
+        signing = self.signing
         if self.mission:
-            self.create_subscription(
+            signing.subscription(
+                self,
                 Float64MultiArray,
                 topics.DRONE_REPORTS,
-                lambda msg: self._take(read_reports(msg)),
+                lambda raw: self._take(read_reports(raw)),
                 qos.lockstep_gather(self.drones),
+                tick_of=reports_tick,
             )
         if not self.mission or self._height is not None:
-            self.create_subscription(
-                PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(self.drones)
+            signing.subscription(
+                self,
+                PointCloud2,
+                topics.DRONE_POSES,
+                self._on_poses,
+                qos.lockstep_gather(self.drones),
             )
         for topic, (kind, profile) in _FORWARDED.items():
-            if topic in self.channels:
-                self.create_subscription(
-                    kind,
-                    topic,
-                    lambda raw, t=topic: self._heard.__setitem__(t, raw),
-                    profile,
-                    raw=True,
-                )
+            if topic not in self.channels:
+                continue
+            keep = lambda raw, t=topic: self._heard.__setitem__(t, raw)  # noqa: E731
+            if topic == topics.MISSION_PHASE:  # a lockstep message: forwarded as checked
+                signing.subscription(self, kind, topic, keep, profile)
+            else:
+                self.create_subscription(kind, topic, keep, profile, raw=True)
         if self.mission:
             self.create_subscription(
                 Image, topics.FIRE_TEMPERATURE, self._on_field, qos.FIELD, raw=True
@@ -239,7 +247,7 @@ def run(process, args, config) -> dict:
     # Every channel exists before a client can connect: a client that came
     # while they were being made was told of the newest before the server
     # could take its subscription ("unknown channel"), and waited forever.
-    node = process.add(LiveView(config))
+    node = process.add(LiveView(config, signing=process.signing))
     server = foxglove.start_server(name="stig-swarm", host=args.host, port=args.port)
     started = time.monotonic()
     try:

@@ -1,12 +1,14 @@
 """One ROS process of the graph: its command line, its nodes on one
 EventsExecutor, spun until done or signalled, and what it tells its parent.
 
-    <executable> --config RUN/scenario.yaml [its own options] [--ros-args ...]
+    <executable> --config RUN/scenario.yaml [--key-file RUN/lockstep.key]
+                 [its own options] [--ros-args ...]
 
 `--ros-args` (remaps, `-p name:=value`, `--log-level`) goes to rclpy. Every
 process that the spawner reads speaks JSON lines on stdout (`emit`):
 {"progress": ...} while running, one {"result": ...} at the end, which
-always holds the process's own peak memory. Logs go to stderr.
+always holds the process's own peak memory and the lockstep messages it
+refused, by reason (runtime/signing.py). Logs go to stderr.
 
 A child of the spawner dies with it: it asks the kernel for SIGTERM when its
 parent exits (prctl PR_SET_PDEATHSIG, set in the child itself, so the
@@ -31,6 +33,7 @@ from rclpy.task import Future
 from rclpy.utilities import remove_ros_args
 
 from stig_interfaces_py.model.config import ScenarioError, load_config
+from stig_interfaces_py.runtime.signing import KeyFileError, Signing
 
 # Set by the spawner: the CPUs ("1" or "0,2") this process keeps to once it spins.
 CPUS_VARIABLE = "STIG_SWARM_CPUS"
@@ -47,8 +50,9 @@ class UsageError(ValueError):
 
 
 class NodeProcess:
-    def __init__(self, executor):
+    def __init__(self, executor, signing=None):
         self.executor = executor
+        self.signing = signing  # the lockstep's key for every node of the process (None: unsigned)
         self.nodes = []
         self.interrupted = False
         self._never = Future()  # bounds each spin by its timeout alone
@@ -90,7 +94,7 @@ def _die_with_parent() -> None:
 
 
 @contextmanager
-def node_process(args=None):
+def node_process(args=None, signing=None):
     """Initialises rclpy, yields a NodeProcess, destroys everything at exit.
     SIGINT and SIGTERM, even during rclpy.init, only mark it interrupted."""
     interrupted = []
@@ -108,7 +112,7 @@ def node_process(args=None):
     executor = None
     try:
         executor = EventsExecutor()
-        process = NodeProcess(executor)
+        process = NodeProcess(executor, signing)
         process.interrupted = bool(interrupted)
         yield process
     finally:
@@ -155,18 +159,29 @@ def run_node_process(
         required=True,
         help="resolved scenario YAML (spawn_swarm.py writes RUN/scenario.yaml)",
     )
+    parser.add_argument(
+        "--key-file",
+        help="the run's lockstep key (spawn_swarm.py writes RUN/lockstep.key); without it the "
+        "process signs nothing and takes unsigned messages",
+    )
     add_arguments(parser)
     args = parser.parse_args(remove_ros_args([executable, *argv])[1:])
     try:
         config = load_config(args.config)
-        with node_process([executable, *argv]) as process:
+        signing = Signing.from_key_file(args.key_file, config["freq"])
+        with node_process([executable, *argv], signing) as process:
             result = body(process, args, config)
             if result is not None:
                 emit(
                     "result",
-                    {**result, "interrupted": process.interrupted, "peak_rss_mb": peak_rss_mb()},
+                    {
+                        **result,
+                        "interrupted": process.interrupted,
+                        "peak_rss_mb": peak_rss_mb(),
+                        "rejected_by_reason": signing.summary(),
+                    },
                 )
-    except (ScenarioError, UsageError) as err:
+    except (ScenarioError, UsageError, KeyFileError) as err:
         print(f"{executable}: error: {err}", file=sys.stderr)
         return 2
     return 0

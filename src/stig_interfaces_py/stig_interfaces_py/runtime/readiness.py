@@ -7,7 +7,8 @@ so "my writer sees your reader" is not enough. Each participant therefore
 checks the ends it owns (its readers' writers and its writers' readers) and,
 once they have all matched, says so once on /lockstep/ready
 (diagnostic_msgs/DiagnosticStatus: name its node, message "ready", values
-role and, for a drone host, the drone ids "first-last"). The fire, the
+role and, for a drone host, the drone ids "first-last"; signed as every
+lockstep message is, runtime/signing.py). The fire, the
 hosts and the world (once it can compute a tick) announce; the supervisor
 starts the mission's first tick only once every host, the fire and the
 world have; the world starts tick 0 only once every host has, and, on the
@@ -39,9 +40,9 @@ def parse_drone_range(text: str) -> range:
 class Announcement:
     """Announces a participant once `matched()` holds; call `poll()` until `sent`."""
 
-    def __init__(self, node, role: str, matched, drones=None, writers: int = 1):
-        self._publisher = node.create_publisher(
-            DiagnosticStatus, topics.LOCKSTEP_READY, qos.ready(writers)
+    def __init__(self, node, role: str, matched, signing, drones=None, writers: int = 1):
+        self._publisher = signing.publisher(
+            node, DiagnosticStatus, topics.LOCKSTEP_READY, qos.ready(writers)
         )
         values = [KeyValue(key="role", value=role)]
         if drones is not None:
@@ -64,14 +65,19 @@ class Announcement:
 class Roster:
     """Who has announced: the drones whose hosts are ready, the fire and the world."""
 
-    def __init__(self, node, drones: int):
+    def __init__(self, node, drones: int, signing):
         self.drones = np.zeros(drones, dtype=bool)
         self.hosts: set[str] = set()
         self.fire = False
         self.world = False
         self._node = node
-        node.create_subscription(
-            DiagnosticStatus, topics.LOCKSTEP_READY, self._on_ready, qos.ready(drones + 2)
+        signing.subscription(
+            node,
+            DiagnosticStatus,
+            topics.LOCKSTEP_READY,
+            self._on_ready,
+            qos.ready(drones + 2),
+            raw=False,
         )
 
     def unknown_writers(self, topic: str) -> set[str]:

@@ -38,8 +38,11 @@ CLOCK = _keep_last(1)
 # still gets it (the fire publishes its first field before any host exists).
 FIELD = _keep_last(1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-# The mission phase: late joiners get the current one.
+# The mission phase: late joiners get the current one. Its readers keep a few,
+# as the lockstep's do: the world and the fire wait for each tick's phase,
+# which is not asked again, so a stray message must not push it out.
 PHASE = _keep_last(1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+PHASE_READER = _keep_last(LOCKSTEP.depth, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def ready(writers: int) -> QoSProfile:

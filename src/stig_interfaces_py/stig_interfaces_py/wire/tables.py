@@ -147,3 +147,16 @@ def read_command(msg: Float64MultiArray | bytes, drones: int) -> tuple[np.void, 
     if not _finite(values):
         return None
     return values[:fields].view(COMMAND)[0], values[fields:]
+
+
+def reports_tick(msg: Float64MultiArray | bytes) -> int | None:
+    """The newest tick a host's reports are for, or None if there are none
+    or they are malformed (for the signed lockstep's replay check)."""
+    rows = read_reports(msg)
+    return None if rows is None or not len(rows) else int(rows["tick"].max())
+
+
+def command_tick(msg: Float64MultiArray | bytes, drones: int) -> int | None:
+    """The tick a command is for, or None if it is malformed."""
+    decoded = read_command(msg, drones)
+    return None if decoded is None else int(decoded[0]["tick"])

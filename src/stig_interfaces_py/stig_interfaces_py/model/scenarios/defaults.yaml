@@ -96,7 +96,7 @@ mission:
   exploration_margin_m: 5.0   # m, patrol points keep this far from the domain edge
   recruit_spread_m: 20.0      # m, (attractor spread) side of the square around the swarm best over which drones joining a fire spread: about a young fire's size
   quiet_distance_m: 100.0     # m flown at v without a fire report before the fire is believed out (Check): 10 s at 10 m/s; a distance, not a time, because the paper's T falls as 1/v along Table 1 ((T - 60 s) v = 1830-2180 m, rows 2-7)
-  check_distance_m: 500.0     # m the swarm patrols in Check (time = distance / v: 50 s at 10 m/s) for new hot spots: five domain widths; fitted to the paper's Table 1 / Figure 1 (T of the 7 rows; 500-1000 m screened), see docs/calibration
+  check_distance_m: 550.0     # m the swarm patrols in Check (time = distance / v: 55 s at 10 m/s) for new hot spots: five and a half domain widths; fitted to the paper's Table 1 / Figure 1 (T of the 7 rows; 500-1000 m screened), see docs/calibration
   landed_s: 60.0              # s after the last landing before the mission ends (paper: one more minute)
   landing_priority: 6         # drones landing at once, nearest the dock first (paper: six)
 
