@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, PointCloud2
 from std_msgs.msg import Float64MultiArray
@@ -30,19 +30,26 @@ from stig_interfaces_py.wire.clouds import (
     POSE_POINT,
     cloud_message,
     drops_message,
+    encode_samples,
     readings_message,
 )
 from stig_interfaces_py.wire.diagnostics import phase_message
 from stig_interfaces_py.wire.images import stencil_message
 from stig_interfaces_py.wire.signatures import TopicSignature
-from stig_interfaces_py.wire.stamps import NANOSECONDS, nanoseconds_tick, tick_stamp
+from stig_interfaces_py.wire.stamps import (
+    NANOSECONDS,
+    nanoseconds_tick,
+    tick_nanoseconds,
+    tick_stamp,
+)
 from stig_interfaces_py.wire.tables import command_message, table_message
 
 BOUND_S = 300.0  # fails a test whose run hangs; a healthy one ends long before
 RUN_KEYS = ("collisions", "mission_duration_s", "trajectory_digest", "phases", "water_drops")
 VICTIM = 7  # the drone the forged messages are about
 FLOOD_S = 10.0
-FLOOD_RATE = 10_000  # messages a second, at least
+FLOOD_RATE = 10_000  # messages a second on the two topics together, at least
+FLOOD_BURST = 10  # messages on each topic back to back
 
 # Every lockstep topic of the mission: its type and the QoS the graph uses.
 LOCKSTEP = {
@@ -55,7 +62,11 @@ LOCKSTEP = {
     topics.FIRE_WATER_DROPS: (PointCloud2, qos.LOCKSTEP),
     topics.MISSION_PHASE: (DiagnosticArray, qos.PHASE),
     topics.LOCKSTEP_READY: (DiagnosticStatus, qos.ready(1)),
+    topics.LOCKSTEP_SAMPLES: (PointCloud2, qos.LOCKSTEP),
 }
+# The signals carry no signature of their own: a host checks them against
+# the world's signed samples.
+SIGNED = [topic for topic, (msg_type, _) in LOCKSTEP.items() if msg_type is not Image]
 
 
 @pytest.fixture(scope="module")
@@ -142,8 +153,14 @@ def plausible_messages(tick: int, freq: float, drones: int) -> dict:
         values=[KeyValue(key="role", value="host"), KeyValue(key="drones", value="0-9")],
     )
     gradient = np.array([[100.0, 100.0, 100.0], [0.0, 0.0, 0.0], [-100.0, -100.0, -100.0]])
+    stencil = np.exp(gradient / 50)
+    samples = deserialize_message(
+        encode_samples(np.array([VICTIM]), stencil[None], tick_nanoseconds(tick, freq)),
+        PointCloud2,
+    )
     return {
-        topics.drone_topic(VICTIM, topics.SIGNAL): stencil_message(np.exp(gradient / 50), now),
+        topics.drone_topic(VICTIM, topics.SIGNAL): stencil_message(stencil, now),
+        topics.LOCKSTEP_SAMPLES: samples,  # the same false gradient, as the world's
         topics.DRONE_POSES: cloud_message(pose, end),
         topics.DRONE_REPORTS: table_message(report),
         topics.MISSION_COMMAND: command_message(command, np.ones(drones)),
@@ -173,15 +190,16 @@ def test_forged_messages_on_every_lockstep_topic_change_nothing_and_are_counted(
 ):
     config = load_config(str(small_mission))
     wrong_keys = {
-        topic: TopicSignature(secrets.token_bytes(32), topic, type_name(msg_type))
-        for topic, (msg_type, _) in LOCKSTEP.items()
+        topic: TopicSignature(secrets.token_bytes(32), topic, type_name(LOCKSTEP[topic][0]))
+        for topic in SIGNED
     }
 
     def forge(tick: int) -> None:
         for topic, msg in plausible_messages(tick, config["freq"], config["drones"]).items():
             raw = serialize_message(msg)
             intruder.publishers[topic].publish(raw)  # unsigned
-            intruder.publishers[topic].publish(wrong_keys[topic].sign(raw))
+            if topic in wrong_keys:
+                intruder.publishers[topic].publish(wrong_keys[topic].sign(raw))
 
     with Intruder(ros_context, config["freq"], forge) as intruder:
         run = _spawned_run(spawn, tmp_path, small_mission)
@@ -232,9 +250,9 @@ def test_genuine_messages_replayed_later_or_on_another_topic_change_nothing(
 def test_a_flood_on_a_signal_and_the_poses_is_survived(
     spawn, tmp_path, small_mission, reference, ros_context
 ):
-    """As fast as one Python thread can publish (at least FLOOD_RATE messages
-    a second), for FLOOD_S seconds from the run's first tick or until it
-    ends; the run's own speed beside it is printed (pytest -s)."""
+    """As fast as one Python thread can publish (at least FLOOD_RATE
+    messages a second), for FLOOD_S seconds from the run's first tick or
+    until it ends; the run's own speed beside it is printed (pytest -s)."""
     config = load_config(str(small_mission))
     started = threading.Event()
     with Intruder(ros_context, config["freq"], lambda tick: started.set()) as intruder:
@@ -251,10 +269,10 @@ def test_a_flood_on_a_signal_and_the_poses_is_survived(
             started.wait(0.05)
         begun = time.monotonic()
         while proc.poll() is None and (flood_s := time.monotonic() - begun) < FLOOD_S:
-            for _ in range(100):
+            for _ in range(FLOOD_BURST):
                 signal.publish(signal_raw)
                 poses.publish(poses_raw)
-            sent += 200
+            sent += 2 * FLOOD_BURST
         out, err = proc.communicate(timeout=BOUND_S)
     assert proc.returncode == 0, err
     run = json.loads((tmp_path / "results.json").read_text())

@@ -9,25 +9,32 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import Image, PointCloud2
+from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64MultiArray
 
 from stig_interfaces_py.model.records import COMMAND, REPORT
 from stig_interfaces_py.runtime.signing import KeyFileError, read_key, type_name, write_key
-from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, read_poses
+from stig_interfaces_py.wire.clouds import (
+    POSE_POINT,
+    encode_cloud,
+    encode_samples,
+    read_poses,
+    read_samples,
+)
 from stig_interfaces_py.wire.diagnostics import phase_message, read_phase
-from stig_interfaces_py.wire.images import decode_stencil, encode_stencil
 from stig_interfaces_py.wire.signatures import (
     SIGNATURE_BYTES,
     Refusal,
     TopicSignature,
-    check_all,
-    sign_all,
 )
 from stig_interfaces_py.wire.stamps import tick_stamp
 from stig_interfaces_py.wire.tables import encode_command, encode_table, read_command, read_reports
 
 KEY = bytes(range(32))
+
+
+def _samples() -> bytes:
+    return encode_samples(np.array([3, 8]), np.arange(18.0).reshape(2, 3, 3), 10**9)
 
 
 def _poses() -> bytes:
@@ -61,7 +68,7 @@ def _ready() -> bytes:
 
 # (type, topic, serialized message, read it back as the graph does)
 MESSAGES = [
-    (Image, "/drone_007/signal", encode_stencil(np.arange(9.0).reshape(3, 3), 10**9), None),
+    (PointCloud2, "/lockstep/samples", _samples(), lambda raw: read_samples(raw, 2)),
     (PointCloud2, "/drone_poses", _poses(), lambda raw: read_poses(raw, 10, 300.0)),
     (Float64MultiArray, "/drone_reports", _reports(), read_reports),
     (Float64MultiArray, "/mission/command", _command(), lambda raw: read_command(raw, 3)),
@@ -93,7 +100,6 @@ def test_a_signed_message_is_still_a_message_of_its_type(msg_type, topic, raw, r
     signed = deserialize_message(_signature(msg_type, topic).sign(raw), msg_type)
     original = deserialize_message(raw, msg_type)
     strings = {
-        "Image": ("header", "frame_id"),
         "PointCloud2": ("header", "frame_id"),
         "DiagnosticArray": ("header", "frame_id"),
         "DiagnosticStatus": (None, "name"),
@@ -134,39 +140,17 @@ def test_any_byte_changed_breaks_the_signature(msg_type, topic, raw, read):
         assert type(signature.check(bytes(altered))) is Refusal, at
 
 
-def test_a_signal_with_its_signature_is_not_read_as_a_plain_signal():
-    """A node that runs unsigned rejects a signed signal as malformed, so a
-    graph's halves that disagree on the key stop rather than mix."""
-    raw = encode_stencil(np.ones((3, 3)), 10**9)
-    assert decode_stencil(_signature(Image, "/drone_000/signal").sign(raw)) is None
+def test_a_signed_cloud_is_not_read_as_a_plain_one():
+    """A reader that runs unsigned rejects a signed message as malformed,
+    so a graph's halves that disagree on the key stop rather than mix."""
+    raw = _poses()
+    assert read_poses(_signature(PointCloud2, "/drone_poses").sign(raw), 10, 300.0) is None
 
 
 def test_the_phase_of_a_signed_message_reads_back():
     signature = _signature(DiagnosticArray, "/mission/phase")
     checked = signature.check(signature.sign(_phase()))
     assert read_phase(deserialize_message(checked, DiagnosticArray))[1] == "firefighting"
-
-
-def test_a_ticks_signals_signed_and_checked_together_are_as_one_by_one():
-    signatures = [_signature(Image, f"/drone_{i:03d}/signal") for i in range(5)]
-    raws = [encode_stencil(np.full((3, 3), float(i)), 10**9) for i in range(5)]
-    signed = sign_all(signatures, raws)
-    assert signed == [s.sign(raw) for s, raw in zip(signatures, raws)]
-    assert check_all(signatures, signed) == [s.check(m) for s, m in zip(signatures, signed)]
-    # Among them: one on the wrong topic, one unsigned, one with bytes added.
-    mixed = [signed[0], signed[2], raws[2], signed[3] + bytes(4), signed[4]]
-    assert check_all(signatures, mixed) == [
-        signatures[0].check(signed[0]),
-        Refusal.BAD_SIGNATURE,
-        Refusal.UNSIGNED,
-        Refusal.BAD_SIGNATURE,
-        signatures[4].check(signed[4]),
-    ]
-    # The first refused: each is checked alone.
-    assert check_all(signatures[:2], [raws[0], signed[1]]) == [
-        Refusal.UNSIGNED,
-        signatures[1].check(signed[1]),
-    ]
 
 
 def test_a_new_key_is_32_random_bytes_for_its_owner_alone(tmp_path):

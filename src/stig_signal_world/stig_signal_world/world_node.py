@@ -31,13 +31,13 @@ from sensor_msgs.msg import Image, PointCloud2
 from stig_interfaces_py.model.choices import ScenarioKind
 from stig_interfaces_py.model.config import max_step, max_ticks
 from stig_interfaces_py.model.lockstep import AskRound, LockstepSettings
+from stig_interfaces_py.runtime.publishing import raw_writer
 from stig_interfaces_py.runtime.readiness import WORLD, Announcement, Roster
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
-from stig_interfaces_py.wire.clouds import read_poses
+from stig_interfaces_py.wire.clouds import encode_samples, read_poses
 from stig_interfaces_py.wire.diagnostics import read_phase, status_values
 from stig_interfaces_py.wire.images import encode_stencils
-from stig_interfaces_py.wire.signatures import sign_all
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
 from stig_signal_world.field import load_kernel
 from stig_signal_world.world import SignalWorld
@@ -107,12 +107,20 @@ class WorldNode(Node):
         fire's status."""
         signing = self.signing
         self._signal_pubs = [
-            signing.publisher(self, Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
+            self.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
             for i in range(n)
         ]
         # The node destroys these publishers only once it has stopped spinning.
-        self._signal_writers = [pub.write for pub in self._signal_pubs]
-        self._signal_signatures = [pub.signature for pub in self._signal_pubs]
+        self._signal_writers = [raw_writer(pub) for pub in self._signal_pubs]
+        # Signed: the tick's signal values in one message, which the hosts
+        # check each signal against (a signature on each signal cost 16-18%
+        # of the ticks/s: docs/security.md).
+        self._samples_pub = (
+            None
+            if signing.key is None
+            else signing.publisher(self, PointCloud2, topics.LOCKSTEP_SAMPLES, qos.LOCKSTEP)
+        )
+        self._samples = b""  # the current tick's, kept for re-sends
         self._poses_sub = signing.subscription(
             self, PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(n)
         )
@@ -141,8 +149,12 @@ class WorldNode(Node):
     def _ready(self) -> np.ndarray:
         """Each drone that may be asked: its host said it is ready, the
         world's writer of its signal has matched, and the world's reader of
-        /drone_poses has matched as many writers as there are ready hosts."""
-        answers_matched = self._poses_sub.get_publisher_count() >= len(self.roster.hosts) > 0
+        /drone_poses (and, signed, its writer of /lockstep/samples) has
+        matched as many ends as there are ready hosts."""
+        hosts = len(self.roster.hosts)
+        answers_matched = self._poses_sub.get_publisher_count() >= hosts > 0 and (
+            self._samples_pub is None or self._samples_pub.get_subscription_count() >= hosts
+        )
         return self.roster.drones & np.array(
             [answers_matched and p.get_subscription_count() > 0 for p in self._signal_pubs]
         )
@@ -182,11 +194,11 @@ class WorldNode(Node):
             return
         stamp = tick_nanoseconds(self.world.tick, self.freq)
         samples = self.world.samples_at(asked, self.world.position[flying])
-        writers, asked_ids = self._signal_writers, asked.tolist()
-        signals = encode_stencils(samples, stamp)
-        if self.signing.key is not None:
-            signals = sign_all([self._signal_signatures[i] for i in asked_ids], signals)
-        for i, signal in zip(asked_ids, signals):
+        if self._samples_pub is not None:
+            self._samples = encode_samples(asked, samples, stamp)
+            self._samples_pub.publish(self._samples)
+        writers = self._signal_writers
+        for i, signal in zip(asked.tolist(), encode_stencils(samples, stamp)):
             self._signals[i] = signal
             writers[i](signal)
         self.round.start(asked)  # once all are out: answers run only after this callback
@@ -312,8 +324,10 @@ class WorldNode(Node):
             self.world.lose(drones)
             self._complete_if_answered()
         else:
+            if self._samples_pub is not None:
+                self._samples_pub.publish(self._samples)
             for i in drones.tolist():
-                self._signal_writers[i](self._signals[i])  # signed already
+                self._signal_writers[i](self._signals[i])
 
     def _finish_if_over(self, asked: np.ndarray) -> bool:
         if len(asked) and self.world.tick < self.last_tick:

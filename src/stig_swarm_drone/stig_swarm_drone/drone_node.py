@@ -25,11 +25,16 @@ from stig_interfaces_py.model.lockstep import Collect, LockstepSettings
 from stig_interfaces_py.model.places import stencil_shape
 from stig_interfaces_py.runtime.process import LEAN_NODE
 from stig_interfaces_py.runtime.readiness import HOST, Announcement
-from stig_interfaces_py.runtime.signing import Signing, type_name
+from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
-from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, pose_altitude
-from stig_interfaces_py.wire.images import decode_stencil, decode_stencils, stencil_stamp
-from stig_interfaces_py.wire.signatures import Refusal, TopicSignature, check_all
+from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, pose_altitude, read_samples
+from stig_interfaces_py.wire.images import (
+    decode_stencil,
+    decode_stencils,
+    stencil_data,
+    stencil_stamp,
+)
+from stig_interfaces_py.wire.signatures import Refusal
 from stig_interfaces_py.wire.stamps import (
     STAMP_BYTES,
     nanoseconds_tick,
@@ -37,6 +42,10 @@ from stig_interfaces_py.wire.stamps import (
     tick_nanoseconds,
 )
 from stig_swarm_drone.drones import DroneGroup
+
+# Signed: how many signals of a drone's tick after its first a host keeps, in
+# case the first is not the world's (a refused one is asked for again anyway).
+LATER_SIGNALS = 8
 
 
 class DroneNode(Node):
@@ -48,7 +57,7 @@ class DroneNode(Node):
         )
         self._host = host
         self._row = row
-        # Raw: its host checks the tick's signals, signatures included, together.
+        # Raw: its host checks the tick's signals together.
         self.signal = self.create_subscription(
             Image, topics.SIGNAL, self._on_signal, qos.LOCKSTEP, raw=True
         )
@@ -63,11 +72,7 @@ class DroneNode(Node):
         )
 
     def refuse(self, reason: Refusal) -> None:
-        self._host.signing.refused[reason] += 1
-        self.get_logger().error(
-            f"refused a {self.signal.topic_name} message: {reason.value}",
-            throttle_duration_sec=1.0,
-        )
+        self._host.signing.refuse(self, self.signal.topic_name, reason)
 
 
 class PoseAnswers:
@@ -125,6 +130,7 @@ class Host:
         self.freq = config["freq"]
         self.altitude = config["swarm"]["altitude"]
         self._work_on(0)  # self.tick: the tick being worked on
+        self.taken = False  # the tick's signals are checked and in self._samples
         self.dropped = np.zeros(len(ids), dtype=bool)
         dims = config["dimensions"]
         self.nodes = [DroneNode(self, row, int(i), **node_kwargs) for row, i in enumerate(ids)]
@@ -133,16 +139,26 @@ class Host:
         self.signals = Collect(len(ids), LockstepSettings.from_config(config))
         self._dims = dims
         self._raw_signals: list[bytes | None] = [None] * len(ids)
-        # Signed: each drone's signature, and the signals of the tick that
-        # came after its first, in case the first is refused.
-        self._signatures = (
-            None
-            if self.signing.key is None
-            else [
-                TopicSignature(self.signing.key, node.signal.topic_name, type_name(Image))
-                for node in self.nodes
-            ]
+        # Signed: the tick's signal values as the world signed them (and
+        # which drones they cover), and the signals of the tick that came
+        # after a drone's first, in case the first is not the world's.
+        self._signed = self.signing.key is not None
+        self._samples_sub = (
+            self.signing.subscription(
+                self.host_node,
+                PointCloud2,
+                topics.LOCKSTEP_SAMPLES,
+                self._on_samples,
+                qos.LOCKSTEP,
+            )
+            if self._signed
+            else None
         )
+        self._trusted: tuple[np.ndarray, np.ndarray] | None = None
+        self._trusted_data: list[bytes] | None = None  # each row's as a signal holds them
+        self._trusted_before = None  # the tick before's, for the world's repeats of it
+        self._row_of = np.full(config["drones"], -1)  # a drone id's row in this host, or -1
+        self._row_of[ids] = np.arange(len(ids))
         self._later: list[list[bytes]] = [[] for _ in ids]
         self._samples = np.zeros((len(ids), *stencil_shape(dims)))
         self.ready = Announcement(self.host_node, HOST, self.matched, self.signing, drones=ids)
@@ -154,8 +170,10 @@ class Host:
 
     def matched(self) -> bool:
         """Every endpoint of the host's own has matched its other end."""
-        return self.answers.publisher.get_subscription_count() > 0 and all(
-            node.signal.get_publisher_count() > 0 for node in self.nodes
+        return (
+            self.answers.publisher.get_subscription_count() > 0
+            and all(node.signal.get_publisher_count() > 0 for node in self.nodes)
+            and (self._samples_sub is None or self._samples_sub.get_publisher_count() > 0)
         )
 
     def expected(self) -> np.ndarray:
@@ -169,75 +187,126 @@ class Host:
 
     def submit(self, row: int, raw: bytes) -> None:
         """A drone's signal, serialized; those of the tick are checked in
-        full, signatures included, once they have all come. One stamped as
-        the world stamps the tick is taken on a byte comparison: this runs
-        for every signal (the stamp lies before the signature)."""
+        full (signed: against the world's samples) once they have all come.
+        One stamped as the world stamps the tick is taken on a byte
+        comparison: this runs for every signal."""
         if raw[STAMP_BYTES] != self._stamp:
             raw = self._other_stamp(row, raw)
         if raw is None or not self.waiting_for[row]:
+            return
+        worlds = self._trusted_data
+        if worlds is not None and stencil_data(raw, self._dims) != worlds[row]:
+            self.nodes[row].refuse(Refusal.BAD_SIGNATURE)  # not the world's: refused at once
             return
         if self.signals.add(row):
             self._raw_signals[row] = raw
             self.missing -= 1
             if self.missing == 0:
                 self._signals_in()
-        elif self._signatures is not None and len(self._later[row]) < qos.LOCKSTEP.depth:
-            self._later[row].append(raw)  # the first may be a forgery
+        elif self._signed and len(self._later[row]) < LATER_SIGNALS:
+            self._later[row].append(raw)  # the first may not be the world's
 
     def _other_stamp(self, row: int, raw: bytes) -> bytes | None:
-        """A signal not stamped as the world stamps the tick, checked alone:
-        the world's repeat of the tick before (answered again), one of this
-        tick stamped otherwise (taken, checked), or refused (None)."""
-        unsigned = raw if self._signatures is None else self._signatures[row].check(raw)
-        if type(unsigned) is Refusal:
-            self.nodes[row].refuse(unsigned)
-            return None
-        stamp = stencil_stamp(unsigned, self._dims)
+        """A signal not stamped as the world stamps the tick: the world's
+        repeat of the tick before (answered again), one of this tick
+        stamped otherwise (taken), or refused (None). Cheap first: a flood
+        of stale signals must not hold up the ones the tick waits for."""
+        stamp = stencil_stamp(raw, self._dims)
         tick = None if stamp is None else nanoseconds_tick(stamp, self.freq)
         if tick == self.tick:
-            return raw  # checked again with the tick's others
-        if tick is None or (tick < self.tick and decode_stencil(unsigned, self._dims) is None):
-            self.nodes[row].reject()
-        elif self._signatures is not None and tick < self.tick - 1:
+            return raw
+        if tick is not None and tick > self.tick:
+            return None
+        if self._signed and tick is not None and tick < self.tick - 1:
             self.nodes[row].refuse(Refusal.REPLAYED)  # the world is never two ticks behind
-        elif tick < self.tick:
+            return None
+        decoded = None if tick is None else decode_stencil(raw, self._dims)
+        if decoded is None:
+            self.nodes[row].reject()
+        elif self._signed and not self._is_worlds(row, decoded[1], before=True):
+            self.nodes[row].refuse(Refusal.BAD_SIGNATURE)
+        else:
             self.answers.repeat(row, tick)  # asked again
         return None
 
-    def _checked(self, rows: np.ndarray) -> list[bytes | None]:
-        """The tick's signals of `rows` without their signatures, checked
-        together; a refused one is replaced by the first later one that
-        checks, or None."""
-        raws = [self._raw_signals[row] for row in rows]
-        if self._signatures is None:
-            return raws
-        checked = check_all([self._signatures[row] for row in rows], raws)
-        for k, row in enumerate(rows.tolist()):
-            while type(checked[k]) is Refusal:
-                self.nodes[row].refuse(checked[k])
-                later = self._later[row]
-                checked[k] = self._signatures[row].check(later.pop(0)) if later else None
-        return checked
+    def _is_worlds(self, row: int, values: np.ndarray, before: bool = False) -> bool:
+        """Whether a drone's signal values are bit for bit those of the
+        world's signed samples of the tick (or of the tick before)."""
+        trusted = self._trusted_before if before else self._trusted
+        if trusted is None or not trusted[0][row]:
+            return False
+        return np.array_equal(values.reshape(-1).view(np.uint64), trusted[1][row].view(np.uint64))
+
+    def _on_samples(self, raw: bytes) -> None:
+        """The world's signed samples: kept, for the host's drones, if they
+        are of the tick in progress."""
+        decoded = read_samples(raw, self._dims)
+        if decoded is None:
+            self.host_node.get_logger().error(
+                f"rejected a malformed {topics.LOCKSTEP_SAMPLES} message",
+                throttle_duration_sec=1.0,
+            )
+            return
+        stamp, ids, values = decoded
+        if self._trusted is not None or nanoseconds_tick(stamp, self.freq) != self.tick:
+            return
+        rows = self._row_of[np.clip(ids, 0, len(self._row_of) - 1)]
+        mine = (ids >= 0) & (ids < len(self._row_of)) & (rows >= 0)
+        covered = np.zeros(len(self.nodes), dtype=bool)
+        covered[rows[mine]] = True
+        trusted = np.zeros((len(self.nodes), values.shape[1]))
+        trusted[rows[mine]] = values[mine]
+        self._trusted = covered, trusted
+        self._trusted_data = [
+            values.tobytes() if covers else b"" for values, covers in zip(trusted, covered)
+        ]
+        if not self.missing and self.waiting_for.any():
+            self._signals_in()
+
+    def _as_signed(self, rows: np.ndarray, samples: np.ndarray, well: np.ndarray) -> np.ndarray:
+        """Which of the tick's signals of `rows` (decoded: samples, well) are
+        the world's, bit for bit as its signed samples have them; a drone's
+        later signal stands in for a first that is not (in `samples`)."""
+        covered, trusted = self._trusted
+        flat = samples.reshape(len(rows), -1).view(np.uint64)
+        genuine = well & covered[rows] & (flat == trusted[rows].view(np.uint64)).all(axis=1)
+        for k in np.flatnonzero(~genuine):
+            if well[k]:
+                self.nodes[rows[k]].refuse(Refusal.BAD_SIGNATURE)
+        # The later ones: a stand-in for a first that is not the world's;
+        # the others are counted if they are not the world's either.
+        for k in [k for k, row in enumerate(rows.tolist()) if self._later[row]]:
+            row = int(rows[k])
+            for later in self._later[row]:
+                decoded = decode_stencil(later, self._dims)
+                if decoded is None:
+                    self.nodes[row].reject()
+                elif not self._is_worlds(row, decoded[1]):
+                    self.nodes[row].refuse(Refusal.BAD_SIGNATURE)
+                elif not genuine[k]:
+                    samples[k], genuine[k] = decoded[1], True
+        return genuine
 
     def _signals_in(self) -> None:
         """Every signal the tick waits for has come: checks and decodes them
         together (one numpy pass, not one per message) and advances; a
-        refused or malformed one is waited for again (the world asks again)."""
+        malformed one, or signed one that is not the world's, is waited for
+        again (the world asks again). Signed, it waits for the world's
+        samples too."""
+        if self._signed and self._trusted is None:
+            return
         rows = np.flatnonzero(self.waiting_for)
-        checked = self._checked(rows)
-        signed = np.array([raw is not None for raw in checked], dtype=bool)
-        samples, well = decode_stencils(
-            [raw if raw is not None else self._raw_signals[rows[0]] for raw in checked],
-            self._dims,
-        )
-        for row in rows[signed & ~well]:
+        samples, well = decode_stencils([self._raw_signals[row] for row in rows], self._dims)
+        for row in rows[~well]:
             self.nodes[row].reject()
-        well &= signed
+        if self._signed:
+            well = self._as_signed(rows, samples, well)
         if not well.all():
             self.signals.discard(rows[~well])
             self.missing += int(np.count_nonzero(~well))
             return
         self._samples[rows] = samples
+        self.taken = True
         self.advance()
 
     def advance(self) -> None:
@@ -265,6 +334,9 @@ class Host:
     def _next_tick(self) -> None:
         self._work_on(self.tick + 1)
         self.signals.reset()
+        self.taken = False
+        self._trusted_before, self._trusted = self._trusted, None
+        self._trusted_data = None
         for later in self._later:
             later.clear()
         self._plan()

@@ -124,7 +124,7 @@ class MissionHost(Host):
         live = self.waiting_for
         if not live.any():
             return
-        if not self._stepped and not self.missing:
+        if not self._stepped and self.taken:
             rows = np.flatnonzero(live & self.drones.airborne)
             if len(rows):
                 self.drones.step(self._samples[rows], rows)

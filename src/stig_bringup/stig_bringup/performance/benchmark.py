@@ -47,7 +47,7 @@ from stig_bringup.performance.codecs import measure as measure_codecs
 from stig_bringup.views.figure import plt
 from stig_bringup.views.render_fire import default_fire
 from stig_fire_sim.model import FireModel
-from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, read_poses
+from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, encode_samples, read_poses
 from stig_interfaces_py.wire.images import encode_stencil
 from stig_signal_world.collisions import contact_pairs
 from stig_signal_world.field import sample_stencil, sample_stencil_numpy
@@ -529,29 +529,30 @@ def _scaling(args, folder: Path, bar) -> list:
     return scaling
 
 
-def signature_costs(repeats: int = 20000) -> list[str]:
-    """What signing and checking one message costs, for a signal and for a
-    host's answer of 50 poses, timed alone."""
+def signature_costs(repeats: int = 2000) -> list[str]:
+    """What signing and checking one message costs: a host's answer of 50
+    poses, and the world's samples of a tick at N = 100 and 1000, timed alone."""
     from stig_interfaces_py.wire.signatures import TopicSignature
 
-    poses = np.zeros(50, dtype=POSE_POINT)
     messages = {
-        "a signal": (
-            "/drone_000/signal",
-            "sensor_msgs/msg/Image",
-            encode_stencil(np.ones((3, 3)), 0),
-        ),
-        "50 poses": ("/drone_poses", "sensor_msgs/msg/PointCloud2", encode_cloud(poses, 0)),
+        "50 poses": ("/drone_poses", encode_cloud(np.zeros(50, dtype=POSE_POINT), 0)),
+        **{
+            f"the samples of {n} drones": (
+                "/lockstep/samples",
+                encode_samples(np.arange(n), np.ones((n, 3, 3)), 0),
+            )
+            for n in (100, 1000)
+        },
     }
     lines = []
-    for what, (topic, type_name, raw) in messages.items():
-        signature = TopicSignature(bytes(32), topic, type_name)
+    for what, (topic, raw) in messages.items():
+        signature = TopicSignature(bytes(32), topic, "sensor_msgs/msg/PointCloud2")
         signed = signature.sign(raw)
         sign = mean_seconds(lambda s=signature, r=raw: s.sign(r), repeats) * 1e6
         check = mean_seconds(lambda s=signature, r=signed: s.check(r), repeats) * 1e6
         lines.append(
-            f"signature of {what} ({len(raw)} bytes): signing {sign:.2f} us, checking "
-            f"{check:.2f} us"
+            f"signature of {what} ({len(raw)} bytes): signing {sign:.1f} us, checking "
+            f"{check:.1f} us"
         )
     return lines
 

@@ -19,6 +19,7 @@ repeats are never older than that).
 import os
 import secrets
 import struct
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -28,9 +29,10 @@ from stig_interfaces_py.runtime.publishing import raw_writer
 from stig_interfaces_py.wire.signatures import KEY_BYTES, Refusal, TopicSignature
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, stamp_of
 
+LOG_EVERY_S = 1.0  # a refusal of each topic and reason is logged at most this often
+
 # The types whose header.stamp gives a message's tick (the others say how, or have none).
 _STAMPED = {
-    "sensor_msgs/msg/Image",
     "sensor_msgs/msg/PointCloud2",
     "diagnostic_msgs/msg/DiagnosticArray",
 }
@@ -78,6 +80,7 @@ class Signing:
         self.key = key
         self.freq = freq
         self.refused = Counter()
+        self._logged = {}  # (topic, reason) -> when its refusal was last logged
 
     @classmethod
     def from_key_file(cls, path, freq: float) -> "Signing":
@@ -85,6 +88,18 @@ class Signing:
 
     def summary(self) -> dict:
         return {reason.value: self.refused[reason] for reason in Refusal}
+
+    def refuse(self, node, topic: str, reason: Refusal) -> None:
+        """Counts a refused message and logs the first of its topic and
+        reason each second. Not rclpy's throttled logging: it looks up its
+        caller's frame on every call, which a flood makes thousands a
+        second (the process fell behind and its ports dropped the graph's
+        own messages)."""
+        self.refused[reason] += 1
+        now = time.monotonic()
+        if now - self._logged.get((topic, reason), -LOG_EVERY_S) >= LOG_EVERY_S:
+            self._logged[topic, reason] = now
+            node.get_logger().error(f"refused a {topic} message: {reason.value}")
 
     def publisher(self, node, msg_type, topic: str, qos) -> "SignedPublisher":
         return SignedPublisher(self, node.create_publisher(msg_type, topic, qos), msg_type)
@@ -109,13 +124,12 @@ class Signing:
 
 
 class SignedPublisher:
-    """A publisher whose messages (objects or their bytes) go out signed;
-    `write` publishes bytes as they are (signed already: wire.signatures.sign_all)."""
+    """A publisher whose messages (objects or their bytes) go out signed."""
 
     def __init__(self, signing: Signing, publisher, msg_type):
         self.publisher = publisher
-        self.write = raw_writer(publisher)
-        self.signature = (
+        self._write = raw_writer(publisher)
+        self._signature = (
             None
             if signing.key is None
             else TopicSignature(signing.key, publisher.topic_name, type_name(msg_type))
@@ -123,7 +137,7 @@ class SignedPublisher:
 
     def publish(self, msg) -> None:
         raw = msg if isinstance(msg, bytes) else serialize_message(msg)
-        self.write(raw if self.signature is None else self.signature.sign(raw))
+        self._write(raw if self._signature is None else self._signature.sign(raw))
 
     def get_subscription_count(self) -> int:
         return self.publisher.get_subscription_count()
@@ -173,8 +187,4 @@ class _CheckedReader:
         return True
 
     def _refuse(self, reason: Refusal) -> None:
-        self._signing.refused[reason] += 1
-        self._node.get_logger().error(
-            f"refused a {self.subscription.topic_name} message: {reason.value}",
-            throttle_duration_sec=1.0,
-        )
+        self._signing.refuse(self._node, self.subscription.topic_name, reason)

@@ -10,7 +10,11 @@ row of points, little endian, dense), one point type each:
 - the fire's answer to a probe on /fire/readings: the temperature under
   each drone (float64 temperature_k, uint32 drone), in the probe's order;
 - the supervisor's water drops of a tick on /fire/water_drops (float64 x,
-  y, mass_kg), empty if none.
+  y, mass_kg), empty if none;
+- the world's samples of a tick on /lockstep/samples, signed: every asked
+  drone's signal values (float64 s0 ... s8, in 3D s26, in the signal's
+  order) and its id, stamped as the tick's signals, so that a host can
+  check each drone's signal against them (runtime/signing.py).
 
 Each moves as serialized bytes written from a template of rclpy's own
 serialization (cdr.SequenceCodec), so no message object is built or read
@@ -199,3 +203,41 @@ def read_drops(msg: PointCloud2 | bytes) -> tuple[int, np.ndarray] | None:
         return None
     drops = np.frombuffer(cloud[1], dtype="<f8").reshape(-1, 3)
     return (cloud[0], drops) if np.isfinite(drops).all() else None
+
+
+@functools.cache
+def samples_point(dims: int) -> np.dtype:
+    """A drone's signal values in a tick's samples, and its id: padded to a
+    multiple of 8 bytes."""
+    values = 3**dims
+    return np.dtype(
+        {
+            "names": [*(f"s{k}" for k in range(values)), "drone"],
+            "formats": ["<f8"] * values + ["<u4"],
+            "offsets": [8 * k for k in range(values + 1)],
+            "itemsize": 8 * (values + 1),
+        }
+    )
+
+
+def encode_samples(ids: np.ndarray, samples: np.ndarray, nanoseconds: int) -> bytes:
+    """The world's samples of a tick: (k,) drone ids and their (k, 3, 3)
+    signal values, or (k, 3, 3, 3) in 3D, written as one array of
+    float64 columns (the id in the low half of the last)."""
+    k, values = len(ids), 3 ** (samples.ndim - 1)
+    columns = np.zeros((k, values + 1))
+    columns[:, :values] = samples.reshape(k, values)
+    columns.view("<u4")[:, 2 * values] = ids
+    return cloud_codec(samples_point(samples.ndim - 1)).encode(columns.tobytes(), nanoseconds)
+
+
+def read_samples(msg: PointCloud2 | bytes, dims: int) -> tuple[int, np.ndarray, np.ndarray] | None:
+    """(stamp in ns, (k,) drone ids, (k, 3**dims) values) of the world's
+    samples, or None unless they are exactly as encode_samples writes them."""
+    point = samples_point(dims)
+    read = read_cloud(msg, point)
+    if read is None:
+        return None
+    values = 3**dims
+    columns = np.frombuffer(read[1], dtype="<f8").reshape(-1, values + 1)
+    return read[0], columns.view("<u4")[:, 2 * values].astype(np.int64), columns[:, :values]

@@ -116,6 +116,12 @@ def stencil_stamp(raw: bytes, dims: int = 2) -> int | None:
     return stamp_of(raw) if len(raw) == len(_STENCILS[dims].template.data) else None
 
 
+def stencil_data(raw: bytes, dims: int = 2) -> bytes:
+    """The bytes where a serialized stencil Image holds its samples (of a
+    message of another size: bytes that are no stencil's)."""
+    return raw[_STENCILS[dims].template.fields["data"]]
+
+
 def decode_stencils(raws: list[bytes], dims: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """The (k, 3, 3) samples, or (k, 3, 3, 3) in 3D, of k serialized stencil
     Images, and (k,) whether each is well formed by decode_stencil's rule."""

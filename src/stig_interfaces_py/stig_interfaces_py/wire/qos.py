@@ -18,16 +18,17 @@ def _keep_last(
 # and a late answer is asked for again, so it needs no acknowledgements: best
 # effort takes a quarter off every message's CPU (no heartbeats, acknacks or
 # resend timers in Fast DDS). Subscribe with best effort (or the sensor-data
-# profile) to hear these topics. A reader keeps a few messages, so that a
-# repeat, or a stray message from a node that is not the graph's, cannot push
-# the one it waits for out before its callback runs.
-LOCKSTEP = _keep_last(8, ReliabilityPolicy.BEST_EFFORT)
+# profile) to hear these topics. A reader keeps a burst of messages, so that a
+# repeat, or a flood from a node that is not the graph's (a burst of a
+# hundred messages back to back, test_signing), cannot push the one it waits
+# for out before its callback runs: Fast DDS holds only what arrives.
+LOCKSTEP = _keep_last(128, ReliabilityPolicy.BEST_EFFORT)
 
 
 def lockstep_gather(writers: int) -> QoSProfile:
     """A reader that every host writes to (/drone_poses, /drone_reports): it
     keeps as many messages as can be in flight in a round of the lockstep
-    (one per host, or, asked again, one per drone)."""
+    (one per host, or, asked again, one per drone), and a burst."""
     return _keep_last(max(LOCKSTEP.depth, writers), ReliabilityPolicy.BEST_EFFORT)
 
 

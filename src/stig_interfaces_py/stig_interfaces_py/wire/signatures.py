@@ -13,6 +13,8 @@ in the signed bytes.
 The signature travels in the message's first string (header.frame_id of
 the stamped types, the first dimension's label of a MultiArray, the node
 name of a DiagnosticStatus), after a '#': "world#<23 hex digits>". The
+signals are not signed one by one: the world signs a tick's signal values
+in one message (/lockstep/samples), which the hosts check them against. The
 types stay the standard ones, `ros2 topic echo` shows the signature as
 part of that string, and any reader that ignores it reads the rest. The
 24 characters added are a multiple of 8, so every field after the string
@@ -22,10 +24,6 @@ exactly the bytes that were signed.
 Signed bytes are padded with zeros to a multiple of 4: Fast DDS delivers a
 message from another process padded so, and the signature must cover the
 same bytes on both paths.
-
-A tick's signals, one per drone, all of one size, are signed and checked
-together (sign_all, check_all): one numpy pass splices the signatures in or
-out of all of them, and only the hash is computed one message at a time.
 """
 
 import hashlib
@@ -33,20 +31,17 @@ import hmac
 import struct
 from enum import Enum
 
-import numpy as np
-
 KEY_BYTES = 32
 MARK = b"#"
 TAG_DIGITS = 23  # 92 bits of the hash; with the mark, 24 characters
 SIGNATURE_BYTES = len(MARK) + TAG_DIGITS
 _LENGTH = struct.Struct("<I")  # a CDR string's length, its NUL included
 
-# Where the first string of each lockstep type lies: the offset of its
+# Where the first string of each signed type lies: the offset of its
 # uint32 length in the serialized bytes (after the 4-byte encapsulation
 # header: a stamp of 8 bytes first, or a sequence's length, or a byte and
 # its padding).
 FIRST_STRING = {
-    "sensor_msgs/msg/Image": 12,
     "sensor_msgs/msg/PointCloud2": 12,
     "diagnostic_msgs/msg/DiagnosticArray": 12,
     "std_msgs/msg/Float64MultiArray": 8,
@@ -121,76 +116,3 @@ class TopicSignature:
         if not hmac.compare_digest(self._tag(signed), raw[start + 1 : end]):
             return Refusal.BAD_SIGNATURE
         return signed
-
-
-def _layout(signature: "TopicSignature", raw: bytes) -> tuple[int, int, int]:
-    """(where the first string's length lies, that length, where its NUL lies)."""
-    at = signature._at
-    (length,) = _LENGTH.unpack_from(raw, at)
-    return at, length, at + _LENGTH.size + length - 1
-
-
-def _rows(raws: list[bytes], size: int) -> np.ndarray:
-    return np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
-
-
-def _split(buf: np.ndarray) -> list[bytes]:
-    data, size = buf.tobytes(), buf.shape[1]
-    return [data[at : at + size] for at in range(0, len(data), size)]
-
-
-def sign_all(signatures: list[TopicSignature], raws: list[bytes]) -> list[bytes]:
-    """raws[i] signed by signatures[i]: messages of one type, size and first
-    string, each for its own topic (a tick's signals)."""
-    if not raws:
-        return []
-    size = len(raws[0])
-    if size % 4 or any(len(raw) != size for raw in raws):
-        return [s.sign(raw) for s, raw in zip(signatures, raws, strict=True)]
-    at, length, end = _layout(signatures[0], raws[0])
-    tags = b"".join([s._tag(raw) for s, raw in zip(signatures, raws, strict=True)])
-    src = _rows(raws, size)
-    buf = np.empty((len(raws), size + SIGNATURE_BYTES), dtype=np.uint8)
-    buf[:, :at] = src[:, :at]
-    buf[:, at : at + _LENGTH.size] = np.frombuffer(
-        _LENGTH.pack(length + SIGNATURE_BYTES), np.uint8
-    )
-    buf[:, at + _LENGTH.size : end] = src[:, at + _LENGTH.size : end]
-    buf[:, end] = MARK[0]
-    buf[:, end + 1 : end + SIGNATURE_BYTES] = np.frombuffer(tags, np.uint8).reshape(-1, TAG_DIGITS)
-    buf[:, end + SIGNATURE_BYTES :] = src[:, end:]
-    return _split(buf)
-
-
-def check_all(signatures: list[TopicSignature], raws: list[bytes]) -> list[bytes | Refusal]:
-    """Each of raws[i] checked by signatures[i], as TopicSignature.check:
-    messages as sign_all makes them are taken apart together, any other one
-    by itself."""
-    if not raws:
-        return []
-    size = len(raws[0])
-    first = signatures[0].check(raws[0])
-    if type(first) is Refusal or any(len(raw) != size for raw in raws):
-        return [s.check(raw) for s, raw in zip(signatures, raws, strict=True)]
-    at, length, end = _layout(signatures[0], raws[0])
-    start = end - SIGNATURE_BYTES
-    src = _rows(raws, size)
-    same_string = (src[:, at : at + _LENGTH.size] == src[0, at : at + _LENGTH.size]).all(axis=1)
-    same_string &= src[:, start] == MARK[0]
-    buf = np.empty((len(raws), size - SIGNATURE_BYTES), dtype=np.uint8)
-    buf[:, :at] = src[:, :at]
-    buf[:, at : at + _LENGTH.size] = np.frombuffer(
-        _LENGTH.pack(length - SIGNATURE_BYTES), np.uint8
-    )
-    buf[:, at + _LENGTH.size : start] = src[:, at + _LENGTH.size : start]
-    buf[:, start:] = src[:, end:]
-    signed = _split(buf)
-    checked = []
-    for signature, raw, original, ok in zip(signatures, raws, signed, same_string, strict=True):
-        if not ok:
-            checked.append(signature.check(raw))
-        elif hmac.compare_digest(signature._tag(original), raw[start + 1 : end]):
-            checked.append(original)
-        else:
-            checked.append(Refusal.BAD_SIGNATURE)
-    return checked

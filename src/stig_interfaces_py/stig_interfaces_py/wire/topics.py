@@ -24,6 +24,8 @@ DRONE_POSES = "/drone_poses"
 DRONE_REPORTS = "/drone_reports"
 # Each lockstep participant says here that its endpoints have matched (the start-up handshake).
 LOCKSTEP_READY = "/lockstep/ready"
+# The world's signed copy of a tick's signal values, which the hosts check the signals against.
+LOCKSTEP_SAMPLES = "/lockstep/samples"
 # For viewers (the recording, the live view, RViz), outside the lockstep.
 TF_STATIC = "/tf_static"
 SWARM_POSES = "/swarm/poses"
