@@ -154,9 +154,9 @@ class Host:
             if self._signed
             else None
         )
-        self._trusted: tuple[np.ndarray, np.ndarray] | None = None
-        self._trusted_data: list[bytes] | None = None  # each row's as a signal holds them
-        self._trusted_before = None  # the tick before's, for the world's repeats of it
+        # Each row's signed values as a signal's data holds them (b"": none).
+        self._trusted: list[bytes] | None = None
+        self._trusted_before: list[bytes] | None = None  # for the world's repeats of that tick
         self._row_of = np.full(config["drones"], -1)  # a drone id's row in this host, or -1
         self._row_of[ids] = np.arange(len(ids))
         self._later: list[list[bytes]] = [[] for _ in ids]
@@ -194,8 +194,8 @@ class Host:
             raw = self._other_stamp(row, raw)
         if raw is None or not self.waiting_for[row]:
             return
-        worlds = self._trusted_data
-        if worlds is not None and stencil_data(raw, self._dims) != worlds[row]:
+        trusted = self._trusted
+        if trusted is not None and stencil_data(raw, self._dims) != trusted[row]:
             self.nodes[row].refuse(Refusal.BAD_SIGNATURE)  # not the world's: refused at once
             return
         if self.signals.add(row):
@@ -233,9 +233,7 @@ class Host:
         """Whether a drone's signal values are bit for bit those of the
         world's signed samples of the tick (or of the tick before)."""
         trusted = self._trusted_before if before else self._trusted
-        if trusted is None or not trusted[0][row]:
-            return False
-        return np.array_equal(values.reshape(-1).view(np.uint64), trusted[1][row].view(np.uint64))
+        return trusted is not None and trusted[row] != b"" and values.tobytes() == trusted[row]
 
     def _on_samples(self, raw: bytes) -> None:
         """The world's signed samples: kept, for the host's drones, if they
@@ -252,14 +250,9 @@ class Host:
             return
         rows = self._row_of[np.clip(ids, 0, len(self._row_of) - 1)]
         mine = (ids >= 0) & (ids < len(self._row_of)) & (rows >= 0)
-        covered = np.zeros(len(self.nodes), dtype=bool)
-        covered[rows[mine]] = True
-        trusted = np.zeros((len(self.nodes), values.shape[1]))
-        trusted[rows[mine]] = values[mine]
-        self._trusted = covered, trusted
-        self._trusted_data = [
-            values.tobytes() if covers else b"" for values, covers in zip(trusted, covered)
-        ]
+        self._trusted = [b""] * len(self.nodes)
+        for row, row_values in zip(rows[mine].tolist(), values[mine]):
+            self._trusted[row] = row_values.tobytes()
         if not self.missing and self.waiting_for.any():
             self._signals_in()
 
@@ -267,9 +260,8 @@ class Host:
         """Which of the tick's signals of `rows` (decoded: samples, well) are
         the world's, bit for bit as its signed samples have them; a drone's
         later signal stands in for a first that is not (in `samples`)."""
-        covered, trusted = self._trusted
-        flat = samples.reshape(len(rows), -1).view(np.uint64)
-        genuine = well & covered[rows] & (flat == trusted[rows].view(np.uint64)).all(axis=1)
+        worlds = [self._is_worlds(row, samples[k]) for k, row in enumerate(rows.tolist())]
+        genuine = well & np.array(worlds, dtype=bool)
         for k in np.flatnonzero(~genuine):
             if well[k]:
                 self.nodes[rows[k]].refuse(Refusal.BAD_SIGNATURE)
@@ -336,7 +328,6 @@ class Host:
         self.signals.reset()
         self.taken = False
         self._trusted_before, self._trusted = self._trusted, None
-        self._trusted_data = None
         for later in self._later:
             later.clear()
         self._plan()

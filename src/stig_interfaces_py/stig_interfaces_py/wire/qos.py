@@ -19,9 +19,9 @@ def _keep_last(
 # effort takes a quarter off every message's CPU (no heartbeats, acknacks or
 # resend timers in Fast DDS). Subscribe with best effort (or the sensor-data
 # profile) to hear these topics. A reader keeps a burst of messages, so that a
-# repeat, or a flood from a node that is not the graph's (a burst of a
-# hundred messages back to back, test_signing), cannot push the one it waits
-# for out before its callback runs: Fast DDS holds only what arrives.
+# repeat, or a flood from a node that is not the graph's (test_signing's
+# sends ten a topic back to back, 100,000 a second), cannot push the one it
+# waits for out before its callback runs: Fast DDS holds only what arrives.
 LOCKSTEP = _keep_last(128, ReliabilityPolicy.BEST_EFFORT)
 
 
