@@ -8,9 +8,8 @@ import pytest
 import rclpy
 from rclpy.experimental import EventsExecutor
 
-from stig_interfaces_py.model.choices import ScenarioKind
-from stig_swarm_drone.drone_node import DroneHost
-from stig_swarm_drone.mission_node import MissionHost
+from stig_interfaces_py.runtime.signing import Signing
+from stig_swarm_drone.host import host_nodes
 
 
 class Graph:
@@ -31,11 +30,9 @@ class Graph:
 
     def host(self, config, ids):
         """A drone host of the scenario's kind, as `python -m stig_swarm_drone.host` makes it."""
-        host = (MissionHost if ScenarioKind.of(config).mission else DroneHost)(
-            config, ids, context=self.context
-        )
+        host, shard = host_nodes(config, ids, Signing(None, config["freq"]), context=self.context)
         self.hosts.append(host)
-        for node in host.all_nodes:
+        for node in [*host.all_nodes, shard]:
             self.add(node)
         return host
 

@@ -3,11 +3,12 @@
 <package format="3">
   <name>stig_swarm_drone</name>
   <version>0.2.0</version>
-  <description>Stigmergic drones: the PSO controller with the signal-gradient repulsor (paper eqs. 1-5), the firefighting modes, drone nodes and their host process.</description>
+  <description>Stigmergic drones: the PSO controller with the signal-gradient repulsor (paper eqs. 1-5), the firefighting modes, drone nodes and their host process (with its field shard, from stig_signal_world).</description>
   <maintainer email="stig-swarm@users.noreply.github.com">stig-swarm developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>stig_interfaces_py</exec_depend>
+  <exec_depend>stig_signal_world</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

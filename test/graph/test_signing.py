@@ -30,7 +30,7 @@ from stig_interfaces_py.wire.clouds import (
     POSE_POINT,
     cloud_message,
     drops_message,
-    encode_samples,
+    encode_field,
     readings_message,
 )
 from stig_interfaces_py.wire.diagnostics import phase_message
@@ -62,10 +62,10 @@ LOCKSTEP = {
     topics.FIRE_WATER_DROPS: (PointCloud2, qos.LOCKSTEP),
     topics.MISSION_PHASE: (DiagnosticArray, qos.PHASE),
     topics.LOCKSTEP_READY: (DiagnosticStatus, qos.ready(1)),
-    topics.LOCKSTEP_SAMPLES: (PointCloud2, qos.LOCKSTEP),
+    topics.LOCKSTEP_FIELD: (PointCloud2, qos.LOCKSTEP),
 }
 # The signals carry no signature of their own: a host checks them against
-# the world's signed samples.
+# what its field shard computed from the world's signed tick.
 SIGNED = [topic for topic, (msg_type, _) in LOCKSTEP.items() if msg_type is not Image]
 
 
@@ -154,13 +154,20 @@ def plausible_messages(tick: int, freq: float, drones: int) -> dict:
     )
     gradient = np.array([[100.0, 100.0, 100.0], [0.0, 0.0, 0.0], [-100.0, -100.0, -100.0]])
     stencil = np.exp(gradient / 50)
-    samples = deserialize_message(
-        encode_samples(np.array([VICTIM]), stencil[None], tick_nanoseconds(tick, freq)),
+    field = deserialize_message(
+        encode_field(
+            np.array([3, VICTIM]),
+            np.array([[25.5, 25.0], [25.0, 25.0]]),  # drone 3 beside the victim
+            np.ones(2, dtype=bool),
+            np.ones(2, dtype=bool),
+            10.0,
+            tick_nanoseconds(tick, freq),
+        ),
         PointCloud2,
     )
     return {
         topics.drone_topic(VICTIM, topics.SIGNAL): stencil_message(stencil, now),
-        topics.LOCKSTEP_SAMPLES: samples,  # the same false gradient, as the world's
+        topics.LOCKSTEP_FIELD: field,  # as the world's: the shards would compute a false field
         topics.DRONE_POSES: cloud_message(pose, end),
         topics.DRONE_REPORTS: table_message(report),
         topics.MISSION_COMMAND: command_message(command, np.ones(drones)),

@@ -287,6 +287,7 @@ def test_the_graph_shows_plain_ros_topics_and_one_node_per_drone(spawn, tmp_path
             "/fire/probes": "sensor_msgs/msg/PointCloud2",
             "/fire/readings": "sensor_msgs/msg/PointCloud2",
             "/drone_poses": "sensor_msgs/msg/PointCloud2",
+            "/lockstep/field": "sensor_msgs/msg/PointCloud2",
         }
         for i in range(5):
             expected[f"/drone_{i:03d}/signal"] = "sensor_msgs/msg/Image"
@@ -294,6 +295,7 @@ def test_the_graph_shows_plain_ros_topics_and_one_node_per_drone(spawn, tmp_path
             {"/world", "/supervisor", "/fire"}
             | {f"/drone_{i:03d}/drone" for i in range(5)}
             | {f"/drone_host_{ids[0]:03d}_{ids[-1]:03d}" for ids in split_drones(5, 2)}
+            | {f"/field_shard_{ids[0]:03d}_{ids[-1]:03d}" for ids in split_drones(5, 2)}
         )
         deadline = time.monotonic() + BOUND_S
         while True:
@@ -308,6 +310,20 @@ def test_the_graph_shows_plain_ros_topics_and_one_node_per_drone(spawn, tmp_path
             )
             time.sleep(0.2)
         assert {t: found[t] for t in expected} == {t: [kind] for t, kind in expected.items()}
+        # Each drone node hears its own signal and nothing else: the world's
+        # tick, every drone's pose, goes to the field shards only.
+        for i in range(5):
+            namespace = f"/drone_{i:03d}"
+            assert probe.get_subscriber_names_and_types_by_node("drone", namespace) == [
+                (f"{namespace}/signal", ["sensor_msgs/msg/Image"])
+            ]
+        for ids in split_drones(5, 2):
+            shard = f"field_shard_{ids[0]:03d}_{ids[-1]:03d}"
+            assert probe.get_subscriber_names_and_types_by_node(shard, "/") == [
+                ("/lockstep/field", ["sensor_msgs/msg/PointCloud2"])
+            ]
+            written = {t for t, _ in probe.get_publisher_names_and_types_by_node(shard, "/")}
+            assert written - {"/parameter_events"} == {f"/drone_{i:03d}/signal" for i in ids}
         # What `ros2 param get /world freq` and `ros2 param get /drone_host_002_004 drone_range`
         # answer.
         assert parameters(probe, "/world", ["freq", "drones", "scenario"]) == [

@@ -143,4 +143,7 @@ def test_a_host_on_a_second_machine_joins_the_graph_and_the_run_equals_the_inpro
     assert run["resends"] == 0 and run["processes"] == 1
     remote_result = json.loads(remote_out.strip().splitlines()[-1])["result"]
     assert remote_result["drones"] == "3-5" and remote_result["dropped"] == [], remote_err
+    # Its shard computed its drones' field: the world sends no signal.
+    assert 0 < remote_result["field_ticks"] <= run["ticks"]
+    assert remote_result["field_rejected"] == 0
     assert set(run["rejected_by_reason"].values()) == {0}

@@ -12,8 +12,8 @@ from stig_interfaces_py.model.config import load_config
 from stig_interfaces_py.runtime.readiness import HOST, Announcement
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
-from stig_interfaces_py.wire.clouds import POSE_POINT, cloud_message, read_poses
-from stig_interfaces_py.wire.images import decode_stencil, encode_stencil
+from stig_interfaces_py.wire.clouds import POSE_POINT, cloud_message, read_field, read_poses
+from stig_interfaces_py.wire.images import encode_stencil
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
 from stig_signal_world.world_node import WorldNode
 from stig_swarm_drone.drones import DroneGroup
@@ -130,21 +130,24 @@ def test_a_drone_that_never_appears_is_lost_and_the_run_goes_on(graph):
 
 
 def impostor_host(graph, drone, answer):
-    """A node that says it hosts `drone` and answers its signals with answer() (a pose point)."""
+    """A node that says it hosts `drone` and answers each tick that asks it
+    with answer() (a pose point)."""
     impostor = graph.node("impostor")
     poses = impostor.create_publisher(PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
 
-    def on_signal(raw):
-        tick = nanoseconds_tick(decode_stencil(raw)[0], 30.0)
-        poses.publish(cloud_message(answer(), tick_stamp(tick + 1, 30.0)))
+    def on_field(raw):
+        stamp, ids, _, _, asked = read_field(raw, 1000, 2, 1e3)
+        if drone in ids[asked]:
+            tick = nanoseconds_tick(stamp, 30.0)
+            poses.publish(cloud_message(answer(), tick_stamp(tick + 1, 30.0)))
 
-    signal = impostor.create_subscription(
-        Image, topics.drone_topic(drone, topics.SIGNAL), on_signal, qos.LOCKSTEP, raw=True
+    field = impostor.create_subscription(
+        PointCloud2, topics.LOCKSTEP_FIELD, on_field, qos.LOCKSTEP, raw=True
     )
     ready = Announcement(
         impostor,
         HOST,
-        lambda: signal.get_publisher_count() > 0 and poses.get_subscription_count() > 0,
+        lambda: field.get_publisher_count() > 0 and poses.get_subscription_count() > 0,
         UNSIGNED,
         drones=[drone],
     )

@@ -19,9 +19,15 @@ from stig_interfaces_py.model.records import COMMAND, REPORT, Mode, Phase
 from stig_interfaces_py.runtime.readiness import FIRE, HOST, WORLD, Announcement
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
-from stig_interfaces_py.wire.clouds import POSE_POINT, cloud_message, read_poses, readings_message
+from stig_interfaces_py.wire.clouds import (
+    POSE_POINT,
+    cloud_message,
+    read_field,
+    read_poses,
+    readings_message,
+)
 from stig_interfaces_py.wire.diagnostics import phase_message
-from stig_interfaces_py.wire.images import decode_stencil, encode_stencil
+from stig_interfaces_py.wire.images import encode_stencil
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
 from stig_interfaces_py.wire.tables import command_message, read_command, table_message
 from stig_mission.supervisor_node import SupervisorNode
@@ -198,22 +204,22 @@ def test_the_world_asks_the_next_tick_before_the_phase_and_stops_where_the_super
     supervisor = graph.node("impostor_supervisor")
     poses = host.create_publisher(PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
     phase = supervisor.create_publisher(DiagnosticArray, topics.MISSION_PHASE, qos.PHASE)
-    asked = []  # the ticks of the signals drone 0 got
+    asked = []  # the ticks that asked drone 0
 
-    def on_signal(raw):
-        tick = nanoseconds_tick(decode_stencil(raw)[0], config["freq"])
+    def on_field(raw):
+        tick = nanoseconds_tick(read_field(raw, 1, 2, 1e3)[0], config["freq"])
         asked.append(tick)
         pose = np.zeros(1, dtype=POSE_POINT)  # docked: where the world has it, on the ground
         pose["x"], pose["y"] = world.world.position[0]
         poses.publish(cloud_message(pose, tick_stamp(tick + 1, config["freq"])))
 
-    signal = host.create_subscription(
-        Image, topics.drone_topic(0, topics.SIGNAL), on_signal, qos.LOCKSTEP, raw=True
+    field = host.create_subscription(
+        PointCloud2, topics.LOCKSTEP_FIELD, on_field, qos.LOCKSTEP, raw=True
     )
     ready = Announcement(
         host,
         HOST,
-        lambda: signal.get_publisher_count() > 0 and poses.get_subscription_count() > 0,
+        lambda: field.get_publisher_count() > 0 and poses.get_subscription_count() > 0,
         UNSIGNED,
         drones=[0],
     )

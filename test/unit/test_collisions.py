@@ -11,6 +11,7 @@ from stig_signal_world.collisions import (
     contact_pairs,
 )
 from stig_signal_world.field import sample_stencil
+from stig_signal_world.radio import RadioField
 from stig_signal_world.world import SignalWorld
 
 DISTANCE = 0.5
@@ -205,8 +206,7 @@ def test_the_cell_grid_finds_every_near_pair_and_no_other(dims, layout):
 def make_world(start):
     return SignalWorld(
         np.array(start, dtype=float),
-        r_ref=0.1,
-        stencil_dx=0.1,
+        RadioField(0.1, 0.1, len(start)),
         collisions=CollisionCounter(DISTANCE, MAX_STEP),
     )
 

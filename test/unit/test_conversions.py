@@ -361,6 +361,67 @@ def test_host_answer_rejects_other_layouts_and_frames():
         assert read_poses(msg, 100, BOUND) is None
 
 
+@pytest.mark.parametrize("dims", [2, 3])
+def test_the_worlds_tick_round_trips_through_rclpy_with_each_drones_flags(dims):
+    position = np.array([[1.5, -2.25, 3.0], [99.0, 0.0, 0.0], [0.1, 0.2, 12.0]])[:, :dims]
+    airborne, asked = np.array([True, False, True]), np.array([True, True, False])
+    raw = clouds.encode_field(np.array([2, 5, 40]), position, airborne, asked, 10.0, 77)
+    msg = deserialize_message(raw, PointCloud2)
+    assert msg.header.frame_id == "world" and msg.point_step == 32 and msg.width == 3
+    assert [(f.name, f.offset, f.datatype) for f in msg.fields] == [
+        ("x", 0, 8),
+        ("y", 8, 8),
+        ("z", 16, 8),
+        ("drone", 24, 6),
+        ("flags", 28, 6),
+    ]
+    for form in (raw, msg):
+        stamp, ids, read_position, read_airborne, read_asked = clouds.read_field(
+            form, 41, dims, BOUND
+        )
+        assert stamp == 77 and ids.tolist() == [2, 5, 40]
+        assert np.array_equal(read_position, position)
+        assert read_airborne.tolist() == airborne.tolist()
+        assert read_asked.tolist() == asked.tolist()
+    z = clouds.read_cloud(raw, clouds.FIELD_POINT)[1]
+    z = np.frombuffer(z, dtype=clouds.FIELD_POINT)["z"]
+    assert z.tolist() == ([10.0, 0.0, 10.0] if dims == 2 else [3.0, 0.0, 12.0])  # a pose's z
+
+
+def test_the_worlds_tick_is_refused_out_of_order_out_of_bound_or_with_unknown_flags():
+    def field(ids=(1, 2), x=0.0, flags=None):
+        raw = clouds.encode_field(
+            np.array(ids),
+            np.array([[x, 0.0], [1.0, 1.0]]),
+            np.ones(2, bool),
+            np.ones(2, bool),
+            10.0,
+            0,
+        )
+        if flags is None:
+            return raw
+        msg = deserialize_message(raw, PointCloud2)
+        points = np.frombuffer(bytes(msg.data), dtype=clouds.FIELD_POINT).copy()
+        points["flags"][0] = flags
+        msg.data = points.tobytes()
+        return msg
+
+    assert clouds.read_field(field(), 10, 2, BOUND) is not None
+    for bad in (
+        field(ids=(2, 1)),  # not in drone order: the field's sums would round otherwise
+        field(ids=(1, 1)),
+        field(ids=(1, 10)),  # no such drone
+        field(x=np.nan),
+        field(x=BOUND * 2),
+        field(flags=4),
+    ):
+        assert clouds.read_field(bad, 10, 2, BOUND) is None
+    assert (
+        clouds.read_field(cloud_message(poses([1], [(1.0, 2.0, 3.0)]), Time()), 10, 2, BOUND)
+        is None
+    )
+
+
 # ---- ticks --------------------------------------------------------------------------------------
 # ------------
 

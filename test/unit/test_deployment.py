@@ -11,13 +11,15 @@ from stig_bringup.spawner.deployment import host_ranges
 from stig_bringup.spawner.outputs import write_results
 
 
-def test_the_world_gets_a_cpu_of_its_own_when_there_are_two(monkeypatch):
-    from stig_bringup.spawner.deployment import cpu_split
+def test_the_world_gets_a_cpu_of_its_own_when_the_hosts_leave_one(monkeypatch):
+    from stig_bringup.spawner.deployment import child_cpus, cpu_split
 
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 2, 5})
-    assert cpu_split() == ({5}, {0, 2})
+    assert cpu_split(1) == cpu_split(2) == ({5}, {0, 2})
+    assert child_cpus("fire", 2) == {5} and child_cpus("host_1", 2) == {0, 2}
+    assert cpu_split(3) is None and child_cpus("world", 3) is None
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {3})
-    assert cpu_split() is None
+    assert cpu_split(1) is None
 
 
 def test_a_graph_on_one_machine_gets_shared_memory_ports_larger_than_fast_ddss(monkeypatch):
@@ -45,13 +47,13 @@ def test_a_graph_on_one_machine_gets_shared_memory_ports_larger_than_fast_ddss(m
     assert int(local.find(".//p:port_queue_capacity", ns).text) > 512  # Fast DDS's default
 
 
-def test_the_default_hosts_use_only_the_cpus_beside_the_worlds(monkeypatch):
+def test_the_default_hosts_are_one_per_200_drones_and_no_more_than_the_cpus(monkeypatch):
     from stig_bringup.spawner.deployment import default_processes
 
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 1})
-    assert [default_processes(n) for n in (10, 100, 3000)] == [1, 1, 1]
+    assert [default_processes(n) for n in (10, 100, 200, 201, 3000)] == [1, 1, 1, 2, 2]
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: set(range(8)))
-    assert [default_processes(n) for n in (10, 100, 120, 3000)] == [1, 2, 3, 4]
+    assert [default_processes(n) for n in (10, 100, 300, 500, 3000)] == [1, 1, 2, 3, 4]
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {3})
     assert default_processes(3000) == 1
 

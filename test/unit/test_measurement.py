@@ -11,6 +11,7 @@ from stig_bringup.engine.inprocess import run_inprocess
 from stig_interfaces_py.model.config import ScenarioError, load_config
 from stig_signal_world.field import sample_stencil
 from stig_signal_world.measurement import Delay, Receiver
+from stig_signal_world.radio import RadioField
 from stig_swarm_drone.avoidance import Rule, Stigmergy, steering
 from stig_swarm_drone.dynamics import PointMass
 
@@ -113,6 +114,29 @@ def test_a_delay_gives_the_same_readings_whatever_the_split_of_a_tick():
         parts = [np.array([4, 1]), np.array([0, 5, 2, 3])]
         for part in parts:
             assert np.array_equal(split(readings[part], part, flying[part], tick), whole[part])
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_field_shards_each_with_its_own_radio_read_what_one_radio_reads_for_all(dims):
+    """The graph's shards: each host's RadioField (its own delay) computes
+    its drones only, from every emitter; noise, quantisation, a receiver that
+    does not hear itself, a delay and drones on the ground, bit for bit."""
+    settings = dict(shadowing_db=4.0, quantisation_db=0.5, hears_itself=False, delay_ticks=2)
+    n, rng = 30, np.random.default_rng(5)
+
+    def radio():
+        return RadioField(R_REF, 0.1, n, path_loss_exponent=2.5, receiver=receiver(**settings))
+
+    whole, shards = radio(), [radio() for _ in range(3)]
+    parts = [np.arange(0, 7), np.arange(7, 20), np.arange(20, n)]
+    for tick in range(6):
+        position = rng.uniform(0.0, 20.0, (n, dims))
+        flying = rng.uniform(size=n) < 0.8
+        drones = np.arange(n)
+        everyone = whole.read(tick, drones, position, flying, position[flying])
+        for shard, part in zip(shards, parts, strict=True):
+            read = shard.read(tick, part, position[part], flying[part], position[flying])
+            assert np.array_equal(read, everyone[part]), tick
 
 
 @pytest.mark.parametrize("exponent", [2.0, 3.0, 4.5])

@@ -15,11 +15,14 @@ from repository import PACKAGES, PYPROJECT, ROOT
 MAY_IMPORT = {
     "stig_interfaces_py": set(),
     "stig_signal_world": {"stig_interfaces_py"},
-    "stig_swarm_drone": {"stig_interfaces_py"},
+    # Only its host process, which runs the radio emulation's field shard beside the drones
+    # (DRONE_MODULES_THAT_SEE_THE_WORLD).
+    "stig_swarm_drone": {"stig_interfaces_py", "stig_signal_world"},
     "stig_fire_sim": {"stig_interfaces_py"},
     "stig_mission": {"stig_interfaces_py"},
     "stig_bringup": set(PACKAGES),
 }
+DRONE_MODULES_THAT_SEE_THE_WORLD = {"stig_swarm_drone.host"}
 # The node packages: a numpy core beside its nodes.
 NODE_PACKAGES = ("stig_signal_world", "stig_swarm_drone", "stig_fire_sim", "stig_mission")
 # Inside a package, the subpackages that may import each other, lowest first: each may import
@@ -70,6 +73,18 @@ def test_no_package_imports_one_above_it():
         and top not in MAY_IMPORT[name.split(".")[0]]
     ]
     assert upward == []
+
+
+def test_no_drone_module_but_the_host_process_imports_the_world():
+    """The drones' nodes and cores never hold the world's code (the paper's
+    drone learns nothing of the others); the process composes the shard."""
+    seeing = {
+        name
+        for name, path in modules().items()
+        if name.startswith("stig_swarm_drone")
+        and any(imported.startswith("stig_signal_world") for imported in imports(path))
+    }
+    assert seeing == DRONE_MODULES_THAT_SEE_THE_WORLD
 
 
 def reached(name: str, ours: dict[str, Path], seen: set[str] | None = None) -> set[str]:

@@ -17,9 +17,9 @@ from stig_interfaces_py.runtime.signing import KeyFileError, read_key, type_name
 from stig_interfaces_py.wire.clouds import (
     POSE_POINT,
     encode_cloud,
-    encode_samples,
+    encode_field,
+    read_field,
     read_poses,
-    read_samples,
 )
 from stig_interfaces_py.wire.diagnostics import phase_message, read_phase
 from stig_interfaces_py.wire.signatures import (
@@ -33,8 +33,10 @@ from stig_interfaces_py.wire.tables import encode_command, encode_table, read_co
 KEY = bytes(range(32))
 
 
-def _samples() -> bytes:
-    return encode_samples(np.array([3, 8]), np.arange(18.0).reshape(2, 3, 3), 10**9)
+def _field() -> bytes:
+    position = np.arange(4.0).reshape(2, 2)
+    airborne, asked = np.array([True, False]), np.array([True, True])
+    return encode_field(np.array([3, 8]), position, airborne, asked, 10.0, 10**9)
 
 
 def _poses() -> bytes:
@@ -68,7 +70,7 @@ def _ready() -> bytes:
 
 # (type, topic, serialized message, read it back as the graph does)
 MESSAGES = [
-    (PointCloud2, "/lockstep/samples", _samples(), lambda raw: read_samples(raw, 2)),
+    (PointCloud2, "/lockstep/field", _field(), lambda raw: read_field(raw, 10, 2, 300.0)),
     (PointCloud2, "/drone_poses", _poses(), lambda raw: read_poses(raw, 10, 300.0)),
     (Float64MultiArray, "/drone_reports", _reports(), read_reports),
     (Float64MultiArray, "/mission/command", _command(), lambda raw: read_command(raw, 3)),

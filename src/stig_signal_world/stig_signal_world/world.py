@@ -1,6 +1,8 @@
 """Ground truth of the swarm as the world sees it: where every drone is, which
-are airborne, which were lost, collisions and the trajectory digest. The world
-publishes only each drone's own stencil readings, never positions. Pure numpy."""
+are airborne, which were lost, collisions and the trajectory digest. No drone
+node is ever given it: each gets only its own stencil readings (the graph's
+field shards compute them beside the drones from the world's broadcast).
+Pure numpy."""
 
 import hashlib
 
@@ -9,35 +11,26 @@ import numpy as np
 from stig_interfaces_py.model.choices import ScenarioKind
 from stig_interfaces_py.model.places import starts_and_goals
 from stig_signal_world.collisions import CollisionCounter
-from stig_signal_world.field import own_stencil, sample_stencil
-from stig_signal_world.measurement import Delay, Receiver
+from stig_signal_world.radio import RadioField
 
 
 class SignalWorld:
     def __init__(
         self,
         start: np.ndarray,
-        r_ref: float,
-        stencil_dx: float,
+        radio: RadioField,
         collisions: CollisionCounter,
         airborne: np.ndarray | None = None,
-        path_loss_exponent: float = 2.0,
-        receiver: Receiver | None = None,
     ):
         """`airborne`: which drones start in the air (emitting, counted for
-        collisions); all of them if None. `receiver`: what a drone reads of
-        the field (stig_signal_world.measurement); the field itself if None."""
+        collisions); all of them if None."""
         self.position = np.array(start, dtype=np.float64)
         n = len(self.position)
         self.airborne = (
             np.ones(n, dtype=bool) if airborne is None else np.array(airborne, dtype=bool)
         )
         self.lost = np.zeros(n, dtype=bool)
-        self.r_ref = r_ref
-        self.stencil_dx = stencil_dx
-        self.path_loss_exponent = path_loss_exponent
-        self.receiver = receiver
-        self._delay = Delay(receiver.delay_ticks if receiver else 0, n)
+        self.radio = radio
         self.collisions = collisions
         self.tick = 0
         self._digest = hashlib.sha256()
@@ -47,16 +40,12 @@ class SignalWorld:
     @classmethod
     def from_config(cls, config: dict) -> "SignalWorld":
         """Crossing drones start in the air; firefighting drones start docked."""
-        swarm = config["swarm"]
         start, _ = starts_and_goals(config)
         return cls(
             start,
-            swarm["r_ref"],
-            swarm["stencil_dx"],
+            RadioField.from_config(config),
             CollisionCounter.from_config(config),
             airborne=np.full(len(start), ScenarioKind.of(config) is ScenarioKind.CROSSING),
-            path_loss_exponent=config["signal"]["path_loss_exponent"],
-            receiver=Receiver.from_config(config),
         )
 
     @property
@@ -72,20 +61,8 @@ class SignalWorld:
         """What drones `drones` read (len(drones), *stencil) at their stencils of
         the field of `emitters` (the flying drones' positions, in drone
         order). Any split of a tick's drones into calls reads the same."""
-        position = self.position[drones]
-        field = sample_stencil(
-            position, emitters, self.stencil_dx, self.r_ref, self.path_loss_exponent
-        )
-        if self.receiver is None:
-            return field
         flying = self.airborne[drones] & ~self.lost[drones]
-        if not self.receiver.hears_itself:
-            # Sums of positive terms round monotonically: the rest is never below 0.
-            field[flying] -= own_stencil(
-                position[flying], self.stencil_dx, self.r_ref, self.path_loss_exponent
-            )
-        readings = self.receiver.read(field, drones, self.tick, len(self.position))
-        return self._delay(readings, drones, flying, self.tick)
+        return self.radio.read(self.tick, drones, self.position[drones], flying, emitters)
 
     def advance(self, new_position: np.ndarray, airborne: np.ndarray) -> int:
         """Takes every drone's position after the step; returns new collisions."""

@@ -1,10 +1,12 @@
-"""The world node: clock master, signal field, ground truth.
+"""The world node: clock master, ground truth.
 
-Lockstep: for tick k the world publishes each flying drone's stencil samples
-on /drone_NNN/signal, stamped k/f, and waits until every one has answered
-with its pose at (k+1)/f (on /drone_poses, where each host answers for its
-drones together). Only then does it move to tick k+1, which it asks at
-once; it counts the step's collisions and publishes /clock while the
+Lockstep: for tick k the world publishes, stamped k/f, one message on
+/lockstep/field with the pose of every drone the tick asks (the flying
+ones; on the mission every drone not lost), from which the field shard in
+each drone host computes its own drones' signals (shard_node.py), and waits
+until every drone has answered with its pose at (k+1)/f (on /drone_poses,
+where each host answers for its drones together). Only then does it move
+to tick k+1, which it asks at once; it counts the step's collisions and publishes /clock while the
 drones compute. The run is therefore a pure function of the scenario,
 however the drones are spread over processes. Tick 0 starts only once every
 drone host has said that its endpoints have matched (readiness), so no first
@@ -26,20 +28,17 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import Image, PointCloud2
+from sensor_msgs.msg import PointCloud2
 
 from stig_interfaces_py.model.choices import ScenarioKind
 from stig_interfaces_py.model.config import max_step, max_ticks
 from stig_interfaces_py.model.lockstep import AskRound, LockstepSettings
-from stig_interfaces_py.runtime.publishing import raw_writer
 from stig_interfaces_py.runtime.readiness import WORLD, Announcement, Roster
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
-from stig_interfaces_py.wire.clouds import encode_samples, read_poses
+from stig_interfaces_py.wire.clouds import encode_field, read_poses
 from stig_interfaces_py.wire.diagnostics import read_phase, status_values
-from stig_interfaces_py.wire.images import encode_stencils
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
-from stig_signal_world.field import load_kernel
 from stig_signal_world.world import SignalWorld
 
 WATCHDOG_PERIOD_S = 0.05
@@ -87,7 +86,7 @@ class WorldNode(Node):
         self._next_airborne = self.world.airborne.copy()
         self._started_wall = time.monotonic()
         self._loop_started = None
-        self._signals = [b""] * n  # the serialized signal of the current tick, kept for re-sends
+        self._asked = np.zeros(0, dtype=np.int64)  # the drones of the tick in progress
         self._create_endpoints(n)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._watchdog = self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog, clock=steady)
@@ -95,32 +94,16 @@ class WorldNode(Node):
             self.create_timer(1.0 / self.freq, self._on_pace, clock=steady) if real_time else None
         )
         self._publish_clock()
-        # Once its endpoints exist (see field.sample_stencil), and before the
-        # supervisor may start: it waits for this announcement.
-        load_kernel()
+        # Before the supervisor may start: it waits for this announcement.
         self.ready = Announcement(self, WORLD, lambda: True, self.signing)
         self.ready.poll()  # transient local: a supervisor that comes later still hears it
 
     def _create_endpoints(self, n: int) -> None:
-        """A signal writer per drone, the reader of the hosts' answers, /clock
-        and /world/metrics; on the mission, the readers of the phase and the
-        fire's status."""
+        """The writer of the tick to the field shards, the reader of the
+        hosts' answers, /clock and /world/metrics; on the mission, the
+        readers of the phase and the fire's status."""
         signing = self.signing
-        self._signal_pubs = [
-            self.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
-            for i in range(n)
-        ]
-        # The node destroys these publishers only once it has stopped spinning.
-        self._signal_writers = [raw_writer(pub) for pub in self._signal_pubs]
-        # Signed: the tick's signal values in one message, which the hosts
-        # check each signal against (a signature on each signal cost 16-18%
-        # of the ticks/s: docs/security.md).
-        self._samples_pub = (
-            None
-            if signing.key is None
-            else signing.publisher(self, PointCloud2, topics.LOCKSTEP_SAMPLES, qos.LOCKSTEP)
-        )
-        self._samples = b""  # the current tick's, kept for re-sends
+        self._field_pub = signing.publisher(self, PointCloud2, topics.LOCKSTEP_FIELD, qos.LOCKSTEP)
         self._poses_sub = signing.subscription(
             self, PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(n)
         )
@@ -147,17 +130,15 @@ class WorldNode(Node):
 
     # -- start-up ---------------------------------------------------------
     def _ready(self) -> np.ndarray:
-        """Each drone that may be asked: its host said it is ready, the
-        world's writer of its signal has matched, and the world's reader of
-        /drone_poses (and, signed, its writer of /lockstep/samples) has
+        """Each drone that may be asked: its host said it is ready, and the
+        world's reader of /drone_poses and writer of /lockstep/field have
         matched as many ends as there are ready hosts."""
         hosts = len(self.roster.hosts)
-        answers_matched = self._poses_sub.get_publisher_count() >= hosts > 0 and (
-            self._samples_pub is None or self._samples_pub.get_subscription_count() >= hosts
+        matched = (
+            self._poses_sub.get_publisher_count() >= hosts > 0
+            and self._field_pub.get_subscription_count() >= hosts
         )
-        return self.roster.drones & np.array(
-            [answers_matched and p.get_subscription_count() > 0 for p in self._signal_pubs]
-        )
+        return self.roster.drones & matched
 
     def _try_start(self) -> None:
         if self.mission and self._phase_tick < 0:
@@ -178,30 +159,30 @@ class WorldNode(Node):
 
     # -- the lockstep -----------------------------------------------------
     def _ask(self) -> None:
-        """Publishes tick k's samples to every flying drone, in drone order.
-
-        In drone order, each host's signals go out back to back. Fast DDS
-        wakes a shared-memory port's listener only when it waits on an empty
-        queue, and a wake costs the writer more than the rest of a publish
-        on the machines measured (sem_post in the port's push: about half the
-        world's time when the signals went out spread over the hosts); back
-        to back, most signals find the listener still busy with the one
-        before.
-        """
-        flying = self.world.flying
-        asked = np.flatnonzero(~self.world.lost) if self.mission else flying
+        """Publishes tick k to the field shards: every drone asked, where
+        it is and whether it emits."""
+        asked = np.flatnonzero(~self.world.lost) if self.mission else self.world.flying
         if self._finish_if_over(asked):
             return
-        stamp = tick_nanoseconds(self.world.tick, self.freq)
-        samples = self.world.samples_at(asked, self.world.position[flying])
-        if self._samples_pub is not None:
-            self._samples = encode_samples(asked, samples, stamp)
-            self._samples_pub.publish(self._samples)
-        writers = self._signal_writers
-        for i, signal in zip(asked.tolist(), encode_stencils(samples, stamp)):
-            self._signals[i] = signal
-            writers[i](signal)
-        self.round.start(asked)  # once all are out: answers run only after this callback
+        self._asked = asked
+        self._publish_field(np.ones(len(asked), dtype=bool))
+        self.round.start(asked)  # once it is out: answers run only after this callback
+
+    def _publish_field(self, again: np.ndarray) -> None:
+        """The tick in progress, asking the drones where `again` (as the
+        tick's asked drones) holds; the same poses each time, so that a
+        shard that missed the first computes the same signals."""
+        asked = self._asked
+        self._field_pub.publish(
+            encode_field(
+                asked,
+                self.world.position[asked],
+                self.world.airborne[asked],
+                again,
+                self._altitude,
+                tick_nanoseconds(self.world.tick, self.freq),
+            )
+        )
 
     def _reject(self, why: str) -> None:
         self.rejected += 1
@@ -324,10 +305,7 @@ class WorldNode(Node):
             self.world.lose(drones)
             self._complete_if_answered()
         else:
-            if self._samples_pub is not None:
-                self._samples_pub.publish(self._samples)
-            for i in drones.tolist():
-                self._signal_writers[i](self._signals[i])
+            self._publish_field(np.isin(self._asked, drones))
 
     def _finish_if_over(self, asked: np.ndarray) -> bool:
         if len(asked) and self.world.tick < self.last_tick:

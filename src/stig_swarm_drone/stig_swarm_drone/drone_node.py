@@ -2,7 +2,8 @@
 it with its next pose.
 
 A drone node never receives another drone's position: its only input is
-/drone_NNN/signal. Each signal is one lockstep tick; the answer is the
+/drone_NNN/signal, which the field shard of its process publishes (the radio
+emulation: stig_signal_world.shard_node). Each signal is one lockstep tick; the answer is the
 drone's pose one control period later. A repeated signal (the world asks
 again when an answer is late) gets the same answer, and never steps the
 drone again.
@@ -17,6 +18,9 @@ one answer per host instead of one per drone halves a tick's CPU. Every
 drone is still its own node with its own signal topic.
 """
 
+from collections.abc import Callable
+from typing import Protocol
+
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import Image, PointCloud2
@@ -27,7 +31,7 @@ from stig_interfaces_py.runtime.process import LEAN_NODE
 from stig_interfaces_py.runtime.readiness import HOST, Announcement
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
-from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, pose_altitude, read_samples
+from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, pose_altitude
 from stig_interfaces_py.wire.images import (
     decode_stencil,
     decode_stencils,
@@ -44,8 +48,20 @@ from stig_interfaces_py.wire.stamps import (
 from stig_swarm_drone.drones import DroneGroup
 
 # Signed: how many signals of a drone's tick after its first a host keeps, in
-# case the first is not the world's (a refused one is asked for again anyway).
+# case the first is not its field shard's (a refused one is asked for again anyway).
 LATER_SIGNALS = 8
+
+
+class SignalSource(Protocol):
+    """What publishes a host's signals within its process (its field shard)."""
+
+    # Set by the host: called with each tick's signal values, a row's bytes as
+    # a signal's data holds them (b"": none), before the signals are published;
+    # and with the rows whose signals it has just published.
+    on_tick: Callable[[int, list[bytes]], None] | None
+    on_published: Callable[[list[int]], None] | None
+
+    def matched(self) -> bool: ...
 
 
 class DroneNode(Node):
@@ -61,9 +77,23 @@ class DroneNode(Node):
         self.signal = self.create_subscription(
             Image, topics.SIGNAL, self._on_signal, qos.LOCKSTEP, raw=True
         )
+        self._take = self.signal.handle.take_message
 
     def _on_signal(self, raw: bytes) -> None:
         self._host.submit(self._row, raw)
+
+    def take_signals(self) -> None:
+        """Takes what the drone's reader holds now, as its callback would.
+
+        The field shard's signals are in the reader as soon as they are
+        published (Fast DDS delivers within a process in the writer's call),
+        and taking them there costs half of what the executor's dispatch of
+        each does (measured, docs/performance.md); the executor's event for
+        a message taken so finds the reader empty. Any other message still
+        comes through the callback.
+        """
+        while (taken := self._take(Image, True)) is not None:
+            self._host.submit(self._row, taken[0])
 
     def reject(self) -> None:
         self.get_logger().error(
@@ -114,18 +144,22 @@ class PoseAnswers:
 class Host:
     """The drone nodes of one process, their control state and their tick.
 
-    All the host's drones work on the same tick. Signals for it are
+    Its drones' signals come from `source`, its process's field shard;
+    signed, a host takes a signal only if its values are bit for bit the
+    shard's (a node off the graph can publish on a drone's signal topic,
+    and rclpy does not say who wrote a message). All the host's drones work
+    on the same tick. Signals for it are
     collected until every drone expected has one, then stepped together. A
     drone whose signal is still missing lockstep.hold_up_s after the first
     of the tick came (the world has stopped asking it: declared lost) is
     dropped, and the others go on; a dropped drone answers nothing more.
     """
 
-    def __init__(
-        self, config: dict, ids, drones: DroneGroup, signing: Signing | None, **node_kwargs
-    ):
+    group = DroneGroup  # the kind of the host's drones' control state
+
+    def __init__(self, config: dict, ids, source: SignalSource, signing=None, **node_kwargs):
         ids = np.asarray(list(ids), dtype=np.int64)
-        self.drones = drones
+        self.drones = self.group.from_config(config, ids.tolist())
         self.signing = signing or Signing(None, config["freq"])
         self.freq = config["freq"]
         self.altitude = config["swarm"]["altitude"]
@@ -139,26 +173,16 @@ class Host:
         self.signals = Collect(len(ids), LockstepSettings.from_config(config))
         self._dims = dims
         self._raw_signals: list[bytes | None] = [None] * len(ids)
-        # Signed: the tick's signal values as the world signed them (and
-        # which drones they cover), and the signals of the tick that came
-        # after a drone's first, in case the first is not the world's.
+        # Signed: the tick's signal values as the shard computed them, and
+        # the signals of the tick that came after a drone's first, in case
+        # the first is not the shard's.
         self._signed = self.signing.key is not None
-        self._samples_sub = (
-            self.signing.subscription(
-                self.host_node,
-                PointCloud2,
-                topics.LOCKSTEP_SAMPLES,
-                self._on_samples,
-                qos.LOCKSTEP,
-            )
-            if self._signed
-            else None
-        )
-        # Each row's signed values as a signal's data holds them (b"": none).
+        self._source = source
+        source.on_tick = self.trust
+        source.on_published = self.take_signals
+        # Each row's values as a signal's data holds them (b"": none).
         self._trusted: list[bytes] | None = None
         self._trusted_before: list[bytes] | None = None  # for the world's repeats of that tick
-        self._row_of = np.full(config["drones"], -1)  # a drone id's row in this host, or -1
-        self._row_of[ids] = np.arange(len(ids))
         self._later: list[list[bytes]] = [[] for _ in ids]
         self._samples = np.zeros((len(ids), *stencil_shape(dims)))
         self.ready = Announcement(self.host_node, HOST, self.matched, self.signing, drones=ids)
@@ -173,7 +197,7 @@ class Host:
         return (
             self.answers.publisher.get_subscription_count() > 0
             and all(node.signal.get_publisher_count() > 0 for node in self.nodes)
-            and (self._samples_sub is None or self._samples_sub.get_publisher_count() > 0)
+            and self._source.matched()
         )
 
     def expected(self) -> np.ndarray:
@@ -187,7 +211,7 @@ class Host:
 
     def submit(self, row: int, raw: bytes) -> None:
         """A drone's signal, serialized; those of the tick are checked in
-        full (signed: against the world's samples) once they have all come.
+        full (signed: against the shard's values) once they have all come.
         One stamped as the world stamps the tick is taken on a byte
         comparison: this runs for every signal."""
         if raw[STAMP_BYTES] != self._stamp:
@@ -196,7 +220,7 @@ class Host:
             return
         trusted = self._trusted
         if trusted is not None and stencil_data(raw, self._dims) != trusted[row]:
-            self.nodes[row].refuse(Refusal.BAD_SIGNATURE)  # not the world's: refused at once
+            self.nodes[row].refuse(Refusal.BAD_SIGNATURE)  # not the shard's: refused at once
             return
         if self.signals.add(row):
             self._raw_signals[row] = raw
@@ -204,7 +228,7 @@ class Host:
             if self.missing == 0:
                 self._signals_in()
         elif self._signed and len(self._later[row]) < LATER_SIGNALS:
-            self._later[row].append(raw)  # the first may not be the world's
+            self._later[row].append(raw)  # the first may not be the shard's
 
     def _other_stamp(self, row: int, raw: bytes) -> bytes | None:
         """A signal not stamped as the world stamps the tick: the world's
@@ -230,43 +254,37 @@ class Host:
         return None
 
     def _is_worlds(self, row: int, values: np.ndarray, before: bool = False) -> bool:
-        """Whether a drone's signal values are bit for bit those of the
-        world's signed samples of the tick (or of the tick before)."""
+        """Whether a drone's signal values are bit for bit those the shard
+        computed for the tick (or for the tick before)."""
         trusted = self._trusted_before if before else self._trusted
         return trusted is not None and trusted[row] != b"" and values.tobytes() == trusted[row]
 
-    def _on_samples(self, raw: bytes) -> None:
-        """The world's signed samples: kept, for the host's drones, if they
-        are of the tick in progress."""
-        decoded = read_samples(raw, self._dims)
-        if decoded is None:
-            self.host_node.get_logger().error(
-                f"rejected a malformed {topics.LOCKSTEP_SAMPLES} message",
-                throttle_duration_sec=1.0,
-            )
+    def take_signals(self, rows: list[int]) -> None:
+        """The signals the shard has just published to drones at `rows`."""
+        nodes = self.nodes
+        for row in rows:
+            nodes[row].take_signals()
+
+    def trust(self, tick: int, data: list[bytes]) -> None:
+        """The shard's signal values of a tick: kept, signed, if it is the
+        tick in progress."""
+        if not self._signed or self._trusted is not None or tick != self.tick:
             return
-        stamp, ids, values = decoded
-        if self._trusted is not None or nanoseconds_tick(stamp, self.freq) != self.tick:
-            return
-        rows = self._row_of[np.clip(ids, 0, len(self._row_of) - 1)]
-        mine = (ids >= 0) & (ids < len(self._row_of)) & (rows >= 0)
-        self._trusted = [b""] * len(self.nodes)
-        for row, row_values in zip(rows[mine].tolist(), values[mine]):
-            self._trusted[row] = row_values.tobytes()
+        self._trusted = data
         if not self.missing and self.waiting_for.any():
             self._signals_in()
 
     def _as_signed(self, rows: np.ndarray, samples: np.ndarray, well: np.ndarray) -> np.ndarray:
         """Which of the tick's signals of `rows` (decoded: samples, well) are
-        the world's, bit for bit as its signed samples have them; a drone's
-        later signal stands in for a first that is not (in `samples`)."""
+        the shard's, bit for bit; a drone's later signal stands in for a
+        first that is not (in `samples`)."""
         worlds = [self._is_worlds(row, samples[k]) for k, row in enumerate(rows.tolist())]
         genuine = well & np.array(worlds, dtype=bool)
         for k in np.flatnonzero(~genuine):
             if well[k]:
                 self.nodes[rows[k]].refuse(Refusal.BAD_SIGNATURE)
-        # The later ones: a stand-in for a first that is not the world's;
-        # the others are counted if they are not the world's either.
+        # The later ones: a stand-in for a first that is not the shard's;
+        # the others are counted if they are not the shard's either.
         for k in [k for k, row in enumerate(rows.tolist()) if self._later[row]]:
             row = int(rows[k])
             for later in self._later[row]:
@@ -282,9 +300,9 @@ class Host:
     def _signals_in(self) -> None:
         """Every signal the tick waits for has come: checks and decodes them
         together (one numpy pass, not one per message) and advances; a
-        malformed one, or signed one that is not the world's, is waited for
-        again (the world asks again). Signed, it waits for the world's
-        samples too."""
+        malformed one, or signed one that is not the shard's, is waited for
+        again (the world asks again). Signed, it waits for the shard's
+        values too."""
         if self._signed and self._trusted is None:
             return
         rows = np.flatnonzero(self.waiting_for)
@@ -335,10 +353,6 @@ class Host:
 
 class DroneHost(Host):
     """A crossing's drone host: its airborne drones fly to their goals."""
-
-    def __init__(self, config: dict, ids, signing: Signing | None = None, **node_kwargs):
-        drones = DroneGroup.from_config(config, list(ids))
-        super().__init__(config, ids, drones, signing, **node_kwargs)
 
     def expected(self) -> np.ndarray:
         return self.drones.airborne & ~self.dropped

@@ -29,12 +29,11 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64MultiArray
 
 from stig_interfaces_py.model.records import Phase, command_problem
-from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, pose_altitude, read_readings
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds
 from stig_interfaces_py.wire.tables import command_tick, encode_table, read_command
-from stig_swarm_drone.drone_node import Host
+from stig_swarm_drone.drone_node import Host, SignalSource
 from stig_swarm_drone.firefighting import MissionDrones
 
 
@@ -43,9 +42,10 @@ class MissionHost(Host):
     of them decide together, so a tick waits for every live drone's signal,
     the tick's command and the fire's readings."""
 
-    def __init__(self, config: dict, ids, signing: Signing | None = None, **node_kwargs):
-        drones = MissionDrones.from_config(config, list(ids))
-        super().__init__(config, ids, drones, signing, **node_kwargs)
+    group = MissionDrones
+
+    def __init__(self, config: dict, ids, source: SignalSource, signing=None, **node_kwargs):
+        super().__init__(config, ids, source, signing, **node_kwargs)
         self._swarm = config["drones"]
         self._temperature = None  # under each drone at (tick + 1) / f, once the fire answered
         self._probe = None  # where the drones are after the tick's move, asked of the fire

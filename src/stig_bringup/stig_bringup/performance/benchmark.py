@@ -13,10 +13,13 @@ domain, whose fire field is four times the size, against the 100 m one;
 then the scaled crossing (side-by-side crossings of 100 drones each, so
 the density stays that of N = 100) at N = 100 to 3000 in both engines,
 with startup and peak memory per process, drawn in a plot.
-It also measures the transport's own ceiling: the same lockstep of a signal
-per drone and an answer per host, on the same topics and QoS, with no
-computation at all (hosts echo fixed poses), and the CPU time that costs a
-tick; and times the world's kernels and the fire model's step alone.
+It also measures the transport's own ceiling: the same lockstep with no
+computation at all, on the same topics and QoS (unsigned), and the CPU time
+that costs a tick: the graph's (the world's tick to a field shard in each
+host, which sends each of its drones a fixed signal within the process; an
+answer per host), and the one before the shards (a signal from the world to
+every drone), for comparison; and times the world's kernels and the fire
+model's step alone.
 `--codecs` measures the hand-written codecs instead (performance.codecs);
 `--signing` the signed lockstep's cost instead: the crossing through the
 graph signed and `--unsigned` at each N of --drones, interleaved, and what
@@ -47,7 +50,7 @@ from stig_bringup.performance.codecs import measure as measure_codecs
 from stig_bringup.views.figure import plt
 from stig_bringup.views.render_fire import default_fire
 from stig_fire_sim.model import FireModel
-from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, encode_samples, read_poses
+from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, encode_field, read_poses
 from stig_interfaces_py.wire.images import encode_stencil
 from stig_signal_world.collisions import contact_pairs
 from stig_signal_world.field import sample_stencil, sample_stencil_numpy
@@ -101,13 +104,15 @@ def run(
     return json.loads((output / "results.json").read_text())
 
 
-def echo_host(ids: range) -> None:
+def echo_host(ids: range, shard: bool) -> None:
     """Drone-like nodes whose host answers with fixed poses once each of
-    them has a signal."""
+    them has a signal; with `shard`, and a shard-like node that sends each
+    of them a fixed signal whenever the world's tick comes."""
     import rclpy
     from sensor_msgs.msg import Image
 
     from stig_interfaces_py.runtime.process import LEAN_NODE, node_process
+    from stig_interfaces_py.runtime.publishing import raw_writer
     from stig_interfaces_py.wire import qos, topics
 
     poses = np.zeros(len(ids), dtype=POSE_POINT)
@@ -131,6 +136,27 @@ def echo_host(ids: range) -> None:
             node.create_subscription(
                 Image, topics.SIGNAL, lambda _raw, i=i: on_signal(i), qos.LOCKSTEP, raw=True
             )
+        if shard:
+            node = process.add(
+                rclpy.create_node(topics.field_shard_name(ids[0], ids[-1]), **LEAN_NODE)
+            )
+            writers = [
+                raw_writer(
+                    node.create_publisher(
+                        Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP
+                    )
+                )
+                for i in ids
+            ]
+            signal = encode_stencil(np.ones((3, 3)), 0)
+
+            def on_field(_raw):
+                for write in writers:
+                    write(signal)
+
+            node.create_subscription(
+                PointCloud2, topics.LOCKSTEP_FIELD, on_field, qos.LOCKSTEP, raw=True
+            )
         process.spin()
 
 
@@ -140,15 +166,24 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def _echo_hosts(drones: int, processes: int) -> list:
-    """The echo hosts' processes, started (spawned: a fresh interpreter each)."""
-    from stig_bringup.spawner.deployment import graph_environment, split_drones
+def _in_graph_environment() -> None:
+    """This process and its children get the graph's environment (loopback,
+    the Fast DDS profile) unless the user set it."""
+    from stig_bringup.spawner.deployment import graph_environment
 
     for name, value in graph_environment().items():
         os.environ.setdefault(name, value)
+
+
+def _echo_hosts(drones: int, processes: int, shards: bool) -> list:
+    """The echo hosts' processes, started (spawned: a fresh interpreter each)."""
+    from stig_bringup.spawner.deployment import split_drones
+
+    _in_graph_environment()
     spawn = multiprocessing.get_context("spawn")
     hosts = [
-        spawn.Process(target=echo_host, args=(ids,)) for ids in split_drones(drones, processes)
+        spawn.Process(target=echo_host, args=(ids, shards))
+        for ids in split_drones(drones, processes)
     ]
     for host in hosts:
         host.start()
@@ -156,12 +191,13 @@ def _echo_hosts(drones: int, processes: int) -> list:
 
 
 class _CeilingWorld:
-    """The transport ceiling's world: a signal to every drone, then it waits
-    for every answer, asking again as the world does (best effort)."""
+    """The transport ceiling's world: the tick to the shards (or, without
+    them, a signal to every drone), then it waits for every answer, asking
+    again as the world does (best effort)."""
 
     RESEND_S = 0.25
 
-    def __init__(self, context, drones: int):
+    def __init__(self, context, drones: int, shards: bool):
         import rclpy
         from rclpy.experimental import EventsExecutor
         from sensor_msgs.msg import Image
@@ -173,15 +209,37 @@ class _CeilingWorld:
         self.executor = EventsExecutor(context=context)
         self.executor.add_node(self.node)
         self.answered = np.zeros(drones, dtype=bool)
-        self.signals = [
-            self.node.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
-            for i in range(drones)
-        ]
         self.node.create_subscription(
             PointCloud2, topics.DRONE_POSES, self._on_poses, qos.lockstep_gather(drones), raw=True
         )
-        self.writers = [raw_writer(publisher) for publisher in self.signals]  # as the world writes
-        self.message = encode_stencil(np.ones((3, 3)), 0)
+        if shards:  # as the world writes: every drone's pose, one message
+            topics_messages = [
+                (
+                    PointCloud2,
+                    topics.LOCKSTEP_FIELD,
+                    encode_field(
+                        np.arange(drones),
+                        np.zeros((drones, 2)),
+                        np.ones(drones, dtype=bool),
+                        np.ones(drones, dtype=bool),
+                        10.0,
+                        0,
+                    ),
+                )
+            ]
+        else:
+            signal = encode_stencil(np.ones((3, 3)), 0)
+            topics_messages = [
+                (Image, topics.drone_topic(i, topics.SIGNAL), signal) for i in range(drones)
+            ]
+        self.publishers = [
+            self.node.create_publisher(kind, topic, qos.LOCKSTEP)
+            for kind, topic, _ in topics_messages
+        ]
+        self.writes = [
+            (raw_writer(publisher), message)
+            for publisher, (_, _, message) in zip(self.publishers, topics_messages, strict=True)
+        ]
 
     def _on_poses(self, msg):
         self.answered[read_poses(msg, len(self.answered), 1e3)[1]] = True
@@ -193,19 +251,18 @@ class _CeilingWorld:
         while not self.answered.all():
             if time.monotonic() > deadline:
                 raise RuntimeError(f"echo hosts did not answer within {timeout_s:g} s")
-            self._ask_missing()
+            self._ask()
             asked = time.monotonic()
             while not self.answered.all() and time.monotonic() - asked < self.RESEND_S:
                 self.executor.spin_once(timeout_sec=0.05)
 
-    def _ask_missing(self) -> None:
-        for i in np.flatnonzero(~self.answered):
-            self.signals[i].publish(self.message)
+    def _ask(self) -> None:
+        for write, message in self.writes:
+            write(message)
 
     def tick(self) -> None:
         self.answered[:] = False
-        for write in self.writers:
-            write(self.message)
+        self._ask()
         asked = resent = time.monotonic()
         while not self.answered.all():
             now = time.monotonic()
@@ -213,7 +270,7 @@ class _CeilingWorld:
                 raise RuntimeError("an echo host stopped answering")
             if now - resent > self.RESEND_S:
                 resent = now
-                self._ask_missing()
+                self._ask()
             self.executor.spin_once(timeout_sec=0.05)
 
     def destroy(self) -> None:
@@ -221,17 +278,20 @@ class _CeilingWorld:
         self.executor.shutdown()
 
 
-def transport_ceiling(drones: int, processes: int, seconds: float = 4.0) -> tuple[float, float]:
+def transport_ceiling(
+    drones: int, processes: int, shards: bool = True, seconds: float = 4.0
+) -> tuple[float, float]:
     """Lockstep ticks per second with no computation on either side, and the
-    CPU time a tick costs (ms, this process and the echo hosts together)."""
+    CPU time a tick costs (ms, this process and the echo hosts together);
+    with `shards` as the graph is, else as it was before them."""
     import rclpy
 
-    hosts = _echo_hosts(drones, processes)
+    hosts = _echo_hosts(drones, processes, shards)
     context = rclpy.Context()
     rclpy.init(context=context)
     world = None
     try:
-        world = _CeilingWorld(context, drones)
+        world = _CeilingWorld(context, drones, shards)
         world.warm_up()
         pids = [os.getpid()] + [host.pid for host in hosts]
         cpu_before = sum(map(cpu_seconds, pids))
@@ -255,6 +315,84 @@ def mean_seconds(call, repeats: int) -> float:
     for _ in range(repeats):
         call()
     return (time.perf_counter() - started) / repeats
+
+
+def in_host_signal_costs(drones: int = 500, ticks: int = 100) -> str:
+    """What a tick's signals within a host cost a drone, CPU microseconds:
+    a shard-like node publishes each of `drones` drone nodes a signal in the
+    same process, and the drones' readers are read through the executor's
+    dispatch, or taken at once after publishing (as the graph's hosts do)."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import Image
+
+    from stig_interfaces_py.runtime.process import LEAN_NODE
+    from stig_interfaces_py.runtime.publishing import raw_writer
+    from stig_interfaces_py.wire import qos, topics
+
+    _in_graph_environment()
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = EventsExecutor(context=context)
+    try:
+        received = [0]
+
+        def on_signal(_raw):
+            received[0] += 1
+
+        subscriptions = []
+        for i in range(drones):
+            node = rclpy.create_node(
+                "drone", namespace=topics.drone_namespace(i), context=context, **LEAN_NODE
+            )
+            subscriptions.append(
+                node.create_subscription(Image, topics.SIGNAL, on_signal, qos.LOCKSTEP, raw=True)
+            )
+            executor.add_node(node)
+        shard = rclpy.create_node("field_shard", context=context, **LEAN_NODE)
+        executor.add_node(shard)
+        publishers = [
+            shard.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
+            for i in range(drones)
+        ]
+        writers = [raw_writer(publisher) for publisher in publishers]
+        signal = encode_stencil(np.ones((3, 3)), 0)
+        takes = [subscription.handle.take_message for subscription in subscriptions]
+        deadline = time.monotonic() + 60.0
+        while not all(publisher.get_subscription_count() for publisher in publishers):
+            if time.monotonic() > deadline:
+                raise RuntimeError("the drones' readers did not match within 60 s")
+            executor.spin_once(timeout_sec=0.01)
+
+        def tick(take_at_once: bool) -> None:
+            received[0] = 0
+            for write in writers:
+                write(signal)
+            if take_at_once:
+                for take in takes:
+                    while take(Image, True) is not None:
+                        on_signal(None)
+            deadline = time.monotonic() + 10.0
+            while received[0] < drones:
+                if time.monotonic() > deadline:
+                    raise RuntimeError("a signal within the process was lost")
+                executor.spin_once(timeout_sec=0.1)
+
+        costs = {}
+        for take_at_once in (False, True, False, True):
+            started = time.process_time()
+            for _ in range(ticks):
+                tick(take_at_once)
+            cost = (time.process_time() - started) / ticks / drones * 1e6
+            costs[take_at_once] = min(cost, costs.get(take_at_once, cost))
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+    return (
+        f"a signal within a host ({drones} drones, publish and read, CPU): "
+        f"{costs[False]:.1f} us through the executor's dispatch, {costs[True]:.1f} us taken "
+        "at once after publishing"
+    )
 
 
 def core_timings() -> list[str]:
@@ -473,21 +611,23 @@ def _problem(args) -> str | None:
 
 
 def _crossings(args, folder: Path, bar) -> tuple[list, dict]:
-    """The crossing in both engines and the transport ceiling, at each N,
-    in interleaved rounds: the rows (each its fastest run) and the ceilings."""
+    """The crossing in both engines and the transport ceilings (with the
+    shards, and without), at each N, in interleaved rounds: the rows (each
+    its fastest run) and the ceilings, {(N, shards): (ticks/s, ms)}."""
     rows, ceiling = [], {}
     for n in args.drones:
-        results, ceilings = {"inprocess": [], "ros": []}, []
+        results, ceilings = {"inprocess": [], "ros": []}, {True: [], False: []}
         for _ in range(args.repeats):
             for engine, of_engine in results.items():
                 bar.set_description(f"crossing {engine} N={n}")
                 of_engine.append(run("crossing", engine, n, args.sim_time, args.processes, folder))
                 bar.update()
-            bar.set_description(f"transport ceiling N={n}")
-            ceilings.append(transport_ceiling(n, results["ros"][0]["processes"]))
-            bar.update()
+            for shards, of_kind in ceilings.items():
+                bar.set_description(f"transport ceiling N={n}{'' if shards else ' (no shards)'}")
+                of_kind.append(transport_ceiling(n, results["ros"][0]["processes"], shards))
+                bar.update()
         rows += [(n, engine, fastest(of_engine)) for engine, of_engine in results.items()]
-        ceiling[n] = max(ceilings)
+        ceiling.update({(n, shards): max(of_kind) for shards, of_kind in ceilings.items()})
     return rows, ceiling
 
 
@@ -531,15 +671,17 @@ def _scaling(args, folder: Path, bar) -> list:
 
 def signature_costs(repeats: int = 2000) -> list[str]:
     """What signing and checking one message costs: a host's answer of 50
-    poses, and the world's samples of a tick at N = 100 and 1000, timed alone."""
+    poses, and the world's tick at N = 100 and 1000, timed alone."""
     from stig_interfaces_py.wire.signatures import TopicSignature
 
     messages = {
         "50 poses": ("/drone_poses", encode_cloud(np.zeros(50, dtype=POSE_POINT), 0)),
         **{
-            f"the samples of {n} drones": (
-                "/lockstep/samples",
-                encode_samples(np.arange(n), np.ones((n, 3, 3)), 0),
+            f"the tick of {n} drones": (
+                "/lockstep/field",
+                encode_field(
+                    np.arange(n), np.zeros((n, 2)), np.ones(n, bool), np.ones(n, bool), 10.0, 0
+                ),
             )
             for n in (100, 1000)
         },
@@ -599,8 +741,10 @@ def _print_report(args, rows, ceiling, mission, scaling) -> None:
             f"N = {n}: in-process is {rate[n, 'inprocess'] / rate[n, 'ros']:.1f}x the "
             f"distributed engine (the graph at {rate[n, 'ros'] / rate[n, 'inprocess']:.0%} of "
             "it); the transport alone (no computation) tops out at "
-            f"{ceiling[n][0]:.0f} ticks/s, {ceiling[n][1]:.1f} ms of CPU a tick (the graph at "
-            f"{rate[n, 'ros'] / ceiling[n][0]:.0%} of it)"
+            f"{ceiling[n, True][0]:.0f} ticks/s, {ceiling[n, True][1]:.1f} ms of CPU a tick "
+            f"(the graph at {rate[n, 'ros'] / ceiling[n, True][0]:.0%} of it); without the "
+            f"shards (a signal from the world to every drone) {ceiling[n, False][0]:.0f} "
+            f"ticks/s, {ceiling[n, False][1]:.1f} ms"
         )
     if mission:
         print(
@@ -624,6 +768,7 @@ def _print_report(args, rows, ceiling, mission, scaling) -> None:
         print(f"scaling plot: {args.plot}")
     for line in core_timings():
         print(line)
+    print(in_host_signal_costs())
     fire = benchmark_fire_step(200)
     print(
         f"fire model: {fire['ms_per_step']:.2f} ms per step on a {fire['grid'][0]} x "
@@ -646,7 +791,7 @@ def main(argv=None) -> int:
             for line in _signing(args):
                 print(line)
             return 0
-        runs = args.repeats * (3 * len(args.drones) + (3 if args.mission_sim_time else 0))
+        runs = args.repeats * (4 * len(args.drones) + (3 if args.mission_sim_time else 0))
         runs += 2 * len(args.scaling_drones)
         with (
             tempfile.TemporaryDirectory() as tmp,

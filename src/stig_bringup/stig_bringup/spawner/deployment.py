@@ -30,33 +30,41 @@ def host_ranges(n: int, processes: int, elsewhere: range = range(0)) -> list[ran
     return ranges
 
 
+# Drones a host process takes before the graph gets another (docs/performance.md).
+DRONES_PER_HOST = 200
+
+
 def default_processes(n: int) -> int:
-    """One host per 50 drones, but no more hosts than the CPUs the world
-    leaves them (cpu_split), and 4: more hosts than those CPUs only take
-    turns on them, each with its own fixed cost a tick (on 2 cores one host
-    beat two at every N measured: docs/performance.md)."""
-    split = cpu_split()
-    return max(1, min(4, len(split[1]) if split else 1, -(-n // 50)))
+    """One host per DRONES_PER_HOST drones, and no more than the CPUs or 4.
+
+    Each host computes its drones' field and publishes their signals, so
+    the hosts carry most of a tick and the world little: a host a CPU
+    (crossing_scaled at N = 300 to 3000 on 2 cores 1.2-1.7x as fast with
+    two hosts as with one), but at N = 100 one host beats two, which only
+    add a hop and a process to wait for."""
+    return max(1, min(4, len(os.sched_getaffinity(0)), -(-n // DRONES_PER_HOST)))
 
 
-def cpu_split() -> tuple[set[int], set[int]] | None:
+def cpu_split(hosts: int) -> tuple[set[int], set[int]] | None:
     """(the world's and the fire's CPU, everyone else's) out of the CPUs
-    this process may use, or None with fewer than two. The world is the
-    lockstep's one serial step: every tick waits for its field and its
-    hundreds of messages, so it gets a CPU that no drone host preempts. On
-    the mission the fire joins it and the supervisor goes with the hosts,
-    which balances a tick's CPU between the two sets (measured in
-    docs/performance.md)."""
+    this process may use, or None if `hosts` host processes leave no CPU
+    over (then none keeps to any). The world's part of a tick is short, and
+    on a CPU that no drone host preempts it comes at once: on 2 cores the
+    100-drone crossing ran 1.2x and the mission 1.4x as fast with one host
+    and the world on a CPU of its own as with two hosts and no CPU kept
+    (docs/performance.md). On the mission the fire joins the world and the
+    supervisor goes with the hosts, which balances a tick's CPU between the
+    two sets."""
     cpus = sorted(os.sched_getaffinity(0))
-    return ({cpus[-1]}, set(cpus[:-1])) if len(cpus) >= 2 else None
+    return ({cpus[-1]}, set(cpus[:-1])) if len(cpus) > hosts else None
 
 
 LOCKSTEP_CPU_CHILDREN = ("world", "fire")
 
 
-def child_cpus(name: str) -> set[int] | None:
+def child_cpus(name: str, hosts: int) -> set[int] | None:
     """The CPUs the spawner's child `name` keeps to (cpu_split), or None for all."""
-    split = cpu_split()
+    split = cpu_split(hosts)
     if split is None:
         return None
     return split[0] if name in LOCKSTEP_CPU_CHILDREN else split[1]

@@ -108,6 +108,7 @@ class RosRun:
         self._env = child_environment()
         self._config_file = output / "scenario.yaml"
         self._key = [] if key_file is None else ["--key-file", str(key_file)]
+        self._host_ranges = host_ranges(config["drones"], processes, remote)
         self.world = self._start(
             "world",
             "stig_signal_world",
@@ -131,7 +132,7 @@ class RosRun:
             self._start(
                 f"host_{k}", "stig_swarm_drone.host", "--drones", f"{ids.start}-{ids.stop - 1}"
             )
-            for k, ids in enumerate(host_ranges(config["drones"], processes, remote))
+            for k, ids in enumerate(self._host_ranges)
         ]
         # The live view listens to the graph; it is stopped with the hosts and reports nothing.
         self.viewers = [
@@ -146,7 +147,7 @@ class RosRun:
     def _start(self, name: str, module: str, *extra: str, pass_fds=()) -> Child:
         """The child `name`: `python -m module --config RUN/scenario.yaml *extra`."""
         env = dict(self._env)
-        cpus = child_cpus(name)
+        cpus = child_cpus(name, len(self._host_ranges))
         if cpus:
             env[CPUS_VARIABLE] = ",".join(map(str, sorted(cpus)))
         if pass_fds:

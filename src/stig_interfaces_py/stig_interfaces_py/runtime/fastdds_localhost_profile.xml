@@ -6,11 +6,13 @@
   them equal), and a shared-memory transport whose ports hold 8192 messages
   instead of 512.
 
-  The world publishes a tick's signals back to back, each host's in one
-  burst, and a host drains them more slowly than the world writes them: at
-  N = 1000 with one host the port overflowed and best effort dropped the
-  rest (7-12 repeats in 60 ticks, 15.7 against 37.8 ticks/s with this
-  profile). For the LOCALHOST range rmw_fastrtps adds its own shared-memory
+  Before the field shards the world published a tick's N signals back to
+  back, and a host drained them more slowly than the world wrote them: at
+  N = 1000 with one host a default port overflowed and best effort dropped
+  the rest (7-12 repeats in 60 ticks, 15.7 against 37.8 ticks/s with this
+  profile). The signals now stay within each host's process; the ports
+  keep their room for bursts between processes (a repeat to every drone,
+  a foreign flood). For the LOCALHOST range rmw_fastrtps adds its own shared-memory
   and UDP transports after this one; Fast DDS sends through the first
   shared-memory transport that matches, this one, and a port keeps the
   capacity it was created with, so both ends use the larger ports. Other

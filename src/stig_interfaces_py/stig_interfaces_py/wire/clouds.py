@@ -11,10 +11,11 @@ row of points, little endian, dense), one point type each:
   each drone (float64 temperature_k, uint32 drone), in the probe's order;
 - the supervisor's water drops of a tick on /fire/water_drops (float64 x,
   y, mass_kg), empty if none;
-- the world's samples of a tick on /lockstep/samples, signed: every asked
-  drone's signal values (float64 s0 ... s8, in 3D s26, in the signal's
-  order) and its id, stamped as the tick's signals, so that a host can
-  check each drone's signal against them (runtime/signing.py).
+- the world's tick on /lockstep/field, to the drone hosts' field shards:
+  every drone the tick asks, in drone order (float64 x, y, z as a pose's;
+  uint32 drone; uint32 flags: AIRBORNE, it emits, and ASKED, its signal is
+  asked for: all of them at first, the late ones when the world asks again),
+  stamped as the tick's signals.
 
 Each moves as serialized bytes written from a template of rclpy's own
 serialization (cdr.SequenceCodec), so no message object is built or read
@@ -205,39 +206,55 @@ def read_drops(msg: PointCloud2 | bytes) -> tuple[int, np.ndarray] | None:
     return (cloud[0], drops) if np.isfinite(drops).all() else None
 
 
-@functools.cache
-def samples_point(dims: int) -> np.dtype:
-    """A drone's signal values in a tick's samples, and its id: padded to a
-    multiple of 8 bytes."""
-    values = 3**dims
-    return np.dtype(
-        {
-            "names": [*(f"s{k}" for k in range(values)), "drone"],
-            "formats": ["<f8"] * values + ["<u4"],
-            "offsets": [8 * k for k in range(values + 1)],
-            "itemsize": 8 * (values + 1),
-        }
-    )
+# The world's tick: a pose point whose padding holds the drone's flags.
+FIELD_POINT = np.dtype(
+    {
+        "names": ["x", "y", "z", "drone", "flags"],
+        "formats": ["<f8", "<f8", "<f8", "<u4", "<u4"],
+        "offsets": [0, 8, 16, 24, 28],
+        "itemsize": 32,
+    }
+)
+AIRBORNE, ASKED = 1, 2
 
 
-def encode_samples(ids: np.ndarray, samples: np.ndarray, nanoseconds: int) -> bytes:
-    """The world's samples of a tick: (k,) drone ids and their (k, 3, 3)
-    signal values, or (k, 3, 3, 3) in 3D, written as one array of
-    float64 columns (the id in the low half of the last)."""
-    k, values = len(ids), 3 ** (samples.ndim - 1)
-    columns = np.zeros((k, values + 1))
-    columns[:, :values] = samples.reshape(k, values)
-    columns.view("<u4")[:, 2 * values] = ids
-    return cloud_codec(samples_point(samples.ndim - 1)).encode(columns.tobytes(), nanoseconds)
+def encode_field(
+    ids: np.ndarray,
+    position: np.ndarray,
+    airborne: np.ndarray,
+    asked: np.ndarray,
+    flight_altitude: float,
+    nanoseconds: int,
+) -> bytes:
+    """The world's tick: drones `ids` (k,), ascending, at `position` (k, D),
+    which are `airborne` and `asked` (k,) bool."""
+    points = np.zeros(len(ids), dtype=FIELD_POINT)
+    points["drone"] = ids
+    points["x"], points["y"] = position[:, 0], position[:, 1]
+    points["z"] = pose_altitude(position, airborne, flight_altitude)
+    points["flags"] = np.where(airborne, AIRBORNE, 0) | np.where(asked, ASKED, 0)
+    return encode_cloud(points, nanoseconds)
 
 
-def read_samples(msg: PointCloud2 | bytes, dims: int) -> tuple[int, np.ndarray, np.ndarray] | None:
-    """(stamp in ns, (k,) drone ids, (k, 3**dims) values) of the world's
-    samples, or None unless they are exactly as encode_samples writes them."""
-    point = samples_point(dims)
-    read = read_cloud(msg, point)
-    if read is None:
+def read_field(
+    msg: PointCloud2 | bytes, drones: int, dims: int, bound: float
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """(stamp in ns, drone ids (k,), positions (k, dims), airborne (k,),
+    asked (k,)) of the world's tick, or None unless it is as encode_field
+    writes it: ids ascending below `drones`, coordinates finite within
+    [-bound, bound], no flag but AIRBORNE and ASKED."""
+    cloud = read_cloud(msg, FIELD_POINT)
+    if cloud is None:
         return None
-    values = 3**dims
-    columns = np.frombuffer(read[1], dtype="<f8").reshape(-1, values + 1)
-    return read[0], columns.view("<u4")[:, 2 * values].astype(np.int64), columns[:, :values]
+    stamp, data = cloud
+    points = np.frombuffer(data, dtype=FIELD_POINT)
+    xyz = np.frombuffer(data, dtype="<f8").reshape(-1, 4)[:, :3]
+    ids, flags = points["drone"].astype(np.int64), points["flags"]
+    if not (
+        (np.abs(xyz) <= bound).all()  # (a NaN fails the bound too)
+        and (ids < drones).all()
+        and (np.diff(ids) > 0).all()
+        and (flags <= AIRBORNE | ASKED).all()
+    ):
+        return None
+    return stamp, ids, xyz[:, :dims].copy(), (flags & AIRBORNE) > 0, (flags & ASKED) > 0

@@ -13,8 +13,9 @@ in the signed bytes.
 The signature travels in the message's first string (header.frame_id of
 the stamped types, the first dimension's label of a MultiArray, the node
 name of a DiagnosticStatus), after a '#': "world#<23 hex digits>". The
-signals are not signed one by one: the world signs a tick's signal values
-in one message (/lockstep/samples), which the hosts check them against. The
+signals are not signed one by one: each host's field shard computes them
+from the world's signed tick (/lockstep/field), and the host checks each
+signal against the shard's values. The
 types stay the standard ones, `ros2 topic echo` shows the signature as
 part of that string, and any reader that ignores it reads the rest. The
 24 characters added are a multiple of 8, so every field after the string

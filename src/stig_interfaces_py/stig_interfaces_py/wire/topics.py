@@ -24,8 +24,9 @@ DRONE_POSES = "/drone_poses"
 DRONE_REPORTS = "/drone_reports"
 # Each lockstep participant says here that its endpoints have matched (the start-up handshake).
 LOCKSTEP_READY = "/lockstep/ready"
-# The world's signed copy of a tick's signal values, which the hosts check the signals against.
-LOCKSTEP_SAMPLES = "/lockstep/samples"
+# The world's tick to the drone hosts' field shards: every asked drone's pose, from which
+# each shard computes its own drones' signals (the radio emulation, beside the drones).
+LOCKSTEP_FIELD = "/lockstep/field"
 # For viewers (the recording, the live view, RViz), outside the lockstep.
 TF_STATIC = "/tf_static"
 SWARM_POSES = "/swarm/poses"
@@ -46,3 +47,8 @@ def drone_topic(drone_id: int, relative: str) -> str:
 
 def host_node_name(first: int, last: int) -> str:
     return f"drone_host_{first:03d}_{last:03d}"
+
+
+def field_shard_name(first: int, last: int) -> str:
+    """The node of a drone host's process that computes its drones' field."""
+    return f"field_shard_{first:03d}_{last:03d}"

@@ -1,0 +1,108 @@
+"""A field shard: the radio emulation beside a drone host's drones.
+
+One shard node per drone host process (/field_shard_FFF_LLL, for the host's
+first and last drone) reads the world's tick on /lockstep/field (every
+asked drone's pose and flags, signed) and computes the signals of its own
+drones only, with the same RadioField the world's in-process engine uses
+(any split of the drones reads the same bits), then publishes each on the
+drone's own /drone_NNN/signal, which Fast DDS delivers within the process.
+The world sends one message a tick to each host instead of a signal to
+every drone, and the field's cost is shared out over the hosts. A drone
+node never sees the broadcast: it still subscribes to its own signal only
+(test_spawner checks this from the graph).
+
+When the world asks again it sends the tick again with only the late drones
+flagged ASKED; the shard sends those drones' signals of the tick again (and
+computes them if it missed the first).
+"""
+
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import Image, PointCloud2
+
+from stig_interfaces_py.runtime.process import LEAN_NODE
+from stig_interfaces_py.runtime.publishing import raw_writer
+from stig_interfaces_py.runtime.signing import Signing
+from stig_interfaces_py.wire import qos, topics
+from stig_interfaces_py.wire.clouds import read_field
+from stig_interfaces_py.wire.images import encode_stencils, stencil_data
+from stig_interfaces_py.wire.stamps import nanoseconds_tick
+from stig_signal_world.field import load_kernel
+from stig_signal_world.radio import RadioField
+
+
+class FieldShard(Node):
+    """The field of drones `ids` (ascending). `on_tick(tick, data)`, if
+    set, is told each tick's signal values as a signal's data holds them
+    (a row's bytes, b"" if it was not asked), before they are published;
+    `on_published(rows)`, if set, the rows whose signals were just published."""
+
+    def __init__(self, config: dict, ids, signing: Signing, **node_kwargs):
+        ids = np.asarray(list(ids), dtype=np.int64)
+        super().__init__(topics.field_shard_name(ids[0], ids[-1]), **LEAN_NODE, **node_kwargs)
+        self.signing = signing
+        self.freq = config["freq"]
+        self.radio = RadioField.from_config(config)
+        self.on_tick = None
+        self.on_published = None
+        self.rejected = 0  # malformed broadcasts
+        self.computed = 0  # ticks whose signals it computed for drones of its own
+        self._dims = config["dimensions"]
+        self._bound = 3.0 * config["domain_size"]
+        self._row_of = np.full(config["drones"], -1)  # a drone id's row here, or -1
+        self._row_of[ids] = np.arange(len(ids))
+        self._publishers = [
+            self.create_publisher(Image, topics.drone_topic(int(i), topics.SIGNAL), qos.LOCKSTEP)
+            for i in ids
+        ]
+        # The node destroys these publishers only once it has stopped spinning.
+        self._writers = [raw_writer(publisher) for publisher in self._publishers]
+        self.field = signing.subscription(
+            self, PointCloud2, topics.LOCKSTEP_FIELD, self._on_field, qos.LOCKSTEP
+        )
+        self.tick = -1  # the tick whose signals are in self._signals
+        self._signals = [b""] * len(ids)
+        load_kernel()  # once the participant exists (see field.sample_stencil)
+
+    def matched(self) -> bool:
+        """The world's broadcast and every drone's signal have matched."""
+        return self.field.get_publisher_count() > 0 and all(
+            publisher.get_subscription_count() > 0 for publisher in self._publishers
+        )
+
+    def _on_field(self, raw: bytes) -> None:
+        tick_field = read_field(raw, len(self._row_of), self._dims, self._bound)
+        if tick_field is None:
+            self.rejected += 1
+            self.get_logger().error(
+                f"rejected a malformed {topics.LOCKSTEP_FIELD} message", throttle_duration_sec=1.0
+            )
+            return
+        stamp, ids, position, airborne, asked = tick_field
+        tick = nanoseconds_tick(stamp, self.freq)
+        if tick < self.tick:
+            return  # the world's repeat of a tick done
+        rows = self._row_of[ids]
+        mine = rows >= 0
+        if tick > self.tick:
+            self._compute(tick, stamp, ids, position, airborne, mine)
+        writers, signals = self._writers, self._signals
+        published = rows[mine & asked].tolist()
+        for row in published:
+            writers[row](signals[row])
+        if self.on_published is not None:
+            self.on_published(published)
+
+    def _compute(self, tick, stamp, ids, position, airborne, mine) -> None:
+        """Every signal of the shard's drones for the tick (the first of its
+        broadcasts computes them all, so that each is computed once)."""
+        samples = self.radio.read(
+            tick, ids[mine], position[mine], airborne[mine], position[airborne]
+        )
+        self.tick = tick
+        self.computed += bool(mine.any())
+        self._signals = [b""] * len(self._signals)
+        for row, signal in zip(self._row_of[ids[mine]].tolist(), encode_stencils(samples, stamp)):
+            self._signals[row] = signal
+        if self.on_tick is not None:
+            self.on_tick(tick, [stencil_data(signal, self._dims) for signal in self._signals])
