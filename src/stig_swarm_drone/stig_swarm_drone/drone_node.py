@@ -184,6 +184,9 @@ class Host:
         self._trusted: list[bytes] | None = None
         self._trusted_before: list[bytes] | None = None  # for the world's repeats of that tick
         self._later: list[list[bytes]] = [[] for _ in ids]
+        self._later_rows: set[int] = set()  # the rows with any
+        # Which rows' signals were compared with the shard's values as they came.
+        self._compared = np.zeros(len(ids), dtype=bool)
         self._samples = np.zeros((len(ids), *stencil_shape(dims)))
         self.ready = Announcement(self.host_node, HOST, self.matched, self.signing, drones=ids)
         self._plan()
@@ -224,11 +227,13 @@ class Host:
             return
         if self.signals.add(row):
             self._raw_signals[row] = raw
+            self._compared[row] = trusted is not None
             self.missing -= 1
             if self.missing == 0:
                 self._signals_in()
         elif self._signed and len(self._later[row]) < LATER_SIGNALS:
             self._later[row].append(raw)  # the first may not be the shard's
+            self._later_rows.add(row)
 
     def _other_stamp(self, row: int, raw: bytes) -> bytes | None:
         """A signal not stamped as the world stamps the tick: the world's
@@ -247,13 +252,13 @@ class Host:
         decoded = None if tick is None else decode_stencil(raw, self._dims)
         if decoded is None:
             self.nodes[row].reject()
-        elif self._signed and not self._is_worlds(row, decoded[1], before=True):
+        elif self._signed and not self._is_shards(row, decoded[1], before=True):
             self.nodes[row].refuse(Refusal.BAD_SIGNATURE)
         else:
             self.answers.repeat(row, tick)  # asked again
         return None
 
-    def _is_worlds(self, row: int, values: np.ndarray, before: bool = False) -> bool:
+    def _is_shards(self, row: int, values: np.ndarray, before: bool = False) -> bool:
         """Whether a drone's signal values are bit for bit those the shard
         computed for the tick (or for the tick before)."""
         trusted = self._trusted_before if before else self._trusted
@@ -278,20 +283,21 @@ class Host:
         """Which of the tick's signals of `rows` (decoded: samples, well) are
         the shard's, bit for bit; a drone's later signal stands in for a
         first that is not (in `samples`)."""
-        worlds = [self._is_worlds(row, samples[k]) for k, row in enumerate(rows.tolist())]
-        genuine = well & np.array(worlds, dtype=bool)
-        for k in np.flatnonzero(~genuine):
-            if well[k]:
+        genuine = well & self._compared[rows]  # as they came: the shard's
+        for k in np.flatnonzero(well & ~genuine):  # taken before the shard's values came
+            genuine[k] = self._is_shards(int(rows[k]), samples[k])
+            if not genuine[k]:
                 self.nodes[rows[k]].refuse(Refusal.BAD_SIGNATURE)
         # The later ones: a stand-in for a first that is not the shard's;
         # the others are counted if they are not the shard's either.
-        for k in [k for k, row in enumerate(rows.tolist()) if self._later[row]]:
-            row = int(rows[k])
+        position = {row: k for k, row in enumerate(rows.tolist())} if self._later_rows else {}
+        for row in sorted(self._later_rows & position.keys()):
+            k = position[row]
             for later in self._later[row]:
                 decoded = decode_stencil(later, self._dims)
                 if decoded is None:
                     self.nodes[row].reject()
-                elif not self._is_worlds(row, decoded[1]):
+                elif not self._is_shards(row, decoded[1]):
                     self.nodes[row].refuse(Refusal.BAD_SIGNATURE)
                 elif not genuine[k]:
                     samples[k], genuine[k] = decoded[1], True
@@ -346,8 +352,10 @@ class Host:
         self.signals.reset()
         self.taken = False
         self._trusted_before, self._trusted = self._trusted, None
-        for later in self._later:
-            later.clear()
+        for row in self._later_rows:
+            self._later[row].clear()
+        self._later_rows.clear()
+        self._compared[:] = False
         self._plan()
 
 

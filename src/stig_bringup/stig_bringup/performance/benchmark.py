@@ -34,6 +34,7 @@ make a ratio of two moments.
 
 import argparse
 import json
+import math
 import multiprocessing
 import os
 import subprocess
@@ -43,6 +44,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 from sensor_msgs.msg import PointCloud2
 from tqdm import tqdm
 
@@ -63,13 +65,17 @@ def run(
     sim_time: float,
     processes: int | None,
     folder: Path,
-    domain_m: float = 100.0,
+    domain_m: float | None = None,
     unsigned: bool = False,
 ) -> dict:
-    output = folder / f"{scenario}-{engine}-{drones}-{domain_m:g}m{'-unsigned' * unsigned}"
-    if domain_m != 100.0:
+    """A spawn_swarm.py run's results; `domain_m`: another domain size than
+    the scenario's (a scenario file beside the run)."""
+    output = folder / f"{scenario}-{engine}-{drones}-{domain_m or 0:g}m{'-unsigned' * unsigned}"
+    if domain_m is not None:
         scenario_file = folder / f"{scenario}-{domain_m:g}m.yaml"
-        scenario_file.write_text(f"scenario: {scenario}\ndomain_size: {domain_m}\n")
+        scenario_file.write_text(
+            yaml.safe_dump({**SCENARIO_FILES[scenario], "domain_size": domain_m})
+        )
         scenario = str(scenario_file)
     cmd = [
         sys.executable,
@@ -104,10 +110,25 @@ def run(
     return json.loads((output / "results.json").read_text())
 
 
+# What a scenario file holds to be a shipped scenario (with another domain).
+SCENARIO_FILES = {
+    "firefighting": {"scenario": "firefighting"},
+    "crossing_scaled": {"scenario": "crossing", "crossing": {"disc_drones": 100}},
+}
+
+
+def scaled_domain(drones: int) -> float | None:
+    """The domain the scaled crossing needs for `drones` (its discs 100 m
+    apart in a square), if its own 600 m is too small."""
+    side = math.ceil(math.sqrt(math.ceil(drones / 100)))
+    return 100.0 * side if side > 6 else None
+
+
 def echo_host(ids: range, shard: bool) -> None:
     """Drone-like nodes whose host answers with fixed poses once each of
     them has a signal; with `shard`, and a shard-like node that sends each
-    of them a fixed signal whenever the world's tick comes."""
+    of them a fixed signal whenever the world's tick comes, which the host
+    then takes at once (as the graph's hosts do)."""
     import rclpy
     from sensor_msgs.msg import Image
 
@@ -129,13 +150,15 @@ def echo_host(ids: range, shard: bool) -> None:
                 signalled.clear()
                 publisher.publish(answer)
 
+        takes = []
         for i in ids:
             node = process.add(
                 rclpy.create_node("drone", namespace=topics.drone_namespace(i), **LEAN_NODE)
             )
-            node.create_subscription(
+            subscription = node.create_subscription(
                 Image, topics.SIGNAL, lambda _raw, i=i: on_signal(i), qos.LOCKSTEP, raw=True
             )
+            takes.append((i, subscription.handle.take_message))
         if shard:
             node = process.add(
                 rclpy.create_node(topics.field_shard_name(ids[0], ids[-1]), **LEAN_NODE)
@@ -153,6 +176,9 @@ def echo_host(ids: range, shard: bool) -> None:
             def on_field(_raw):
                 for write in writers:
                     write(signal)
+                for i, take in takes:
+                    while take(Image, True) is not None:
+                        on_signal(i)
 
             node.create_subscription(
                 PointCloud2, topics.LOCKSTEP_FIELD, on_field, qos.LOCKSTEP, raw=True
@@ -648,7 +674,7 @@ def _missions(args, folder: Path, bar) -> list:
                     args.mission_sim_time,
                     args.processes,
                     folder,
-                    domain_m,
+                    None if domain_m == 100.0 else domain_m,
                 )
             )
             bar.update()
@@ -663,7 +689,15 @@ def _scaling(args, folder: Path, bar) -> list:
     for n in args.scaling_drones:
         for engine in ("inprocess", "ros"):
             bar.set_description(f"scaled crossing {engine} N={n}")
-            result = run("crossing_scaled", engine, n, args.sim_time, args.processes, folder)
+            result = run(
+                "crossing_scaled",
+                engine,
+                n,
+                args.sim_time,
+                args.processes,
+                folder,
+                scaled_domain(n),
+            )
             scaling.append((n, engine, result))
             bar.update()
     return scaling
