@@ -5,13 +5,14 @@ Lockstep: for tick k the world publishes, stamped k/f, one message on
 ones; on the mission every drone not lost), from which the field shard in
 each drone host computes its own drones' signals (shard_node.py), and waits
 until every drone has answered with its pose at (k+1)/f (on /drone_poses,
-where each host answers for its drones together). Only then does it move
-to tick k+1, which it asks at once; it counts the step's collisions and publishes /clock while the
-drones compute. The run is therefore a pure function of the scenario,
-however the drones are spread over processes. Tick 0 starts only once every
-drone host has said that its endpoints have matched (readiness), so no first
-message is lost; a late answer is asked for again, and a drone silent for
-lockstep.drone_timeout_s is declared lost and leaves the field.
+where each host answers for its drones together). Only then does it move to
+tick k+1, which it asks at once; it counts the step's collisions and
+publishes /clock while the drones compute. The run is therefore a pure
+function of the scenario, however the drones are spread over processes.
+Tick 0 starts only once every drone host has said that its endpoints have
+matched (readiness), so no first message is lost; a late answer is asked
+for again, and a drone silent for lockstep.drone_timeout_s is declared lost
+and leaves the field.
 
 On the firefighting mission every drone that is not lost gets its signal each
 tick (docked and landed drones decide too; only airborne ones emit). The

@@ -2,11 +2,11 @@
 it with its next pose.
 
 A drone node never receives another drone's position: its only input is
-/drone_NNN/signal, which the field shard of its process publishes (the radio
-emulation: stig_signal_world.shard_node). Each signal is one lockstep tick; the answer is the
-drone's pose one control period later. A repeated signal (the world asks
-again when an answer is late) gets the same answer, and never steps the
-drone again.
+/drone_NNN/signal, which the field shard of its process publishes (the
+radio emulation: stig_signal_world.shard_node). Each signal is one lockstep
+tick; the answer is the drone's pose one control period later. A repeated
+signal (the world asks again when an answer is late) gets the same answer,
+and never steps the drone again.
 
 The drone nodes of one process belong to a host, which runs their control
 steps for a tick in one vectorised call of the same core the in-process
@@ -55,9 +55,10 @@ LATER_SIGNALS = 8
 class SignalSource(Protocol):
     """What publishes a host's signals within its process (its field shard)."""
 
-    # Set by the host: called with each tick's signal values, a row's bytes as
-    # a signal's data holds them (b"": none), before the signals are published;
-    # and with the rows whose signals it has just published.
+    # Set by the host: called (when signed) with each tick's signal values, a
+    # row's bytes as a signal's data holds them (b"": none), before the
+    # signals are published; and with the rows whose signals it has just
+    # published.
     on_tick: Callable[[int, list[bytes]], None] | None
     on_published: Callable[[list[int]], None] | None
 
@@ -178,7 +179,8 @@ class Host:
         # the first is not the shard's.
         self._signed = self.signing.key is not None
         self._source = source
-        source.on_tick = self.trust
+        if self._signed:  # unsigned, any signal is taken: no values to compare with
+            source.on_tick = self.trust
         source.on_published = self.take_signals
         # Each row's values as a signal's data holds them (b"": none).
         self._trusted: list[bytes] | None = None
@@ -271,9 +273,8 @@ class Host:
             nodes[row].take_signals()
 
     def trust(self, tick: int, data: list[bytes]) -> None:
-        """The shard's signal values of a tick: kept, signed, if it is the
-        tick in progress."""
-        if not self._signed or self._trusted is not None or tick != self.tick:
+        """The shard's signal values of a tick: kept if it is the tick in progress."""
+        if self._trusted is not None or tick != self.tick:
             return
         self._trusted = data
         if not self.missing and self.waiting_for.any():
