@@ -17,12 +17,15 @@ class Graph:
         self.context = context
         self.executor = EventsExecutor(context=context)
         self.nodes = []
+        self.spun = []  # those on the executor (not the drone nodes: their hosts take them)
         self.hosts = []
         self.pollers = []  # what a process runs between callbacks (readiness announcements)
 
-    def add(self, node):
+    def add(self, node, spin=True):
         self.nodes.append(node)
-        self.executor.add_node(node)
+        if spin:
+            self.spun.append(node)
+            self.executor.add_node(node)
         return node
 
     def node(self, name):
@@ -32,8 +35,10 @@ class Graph:
         """A drone host of the scenario's kind, as `python -m stig_swarm_drone.host` makes it."""
         host, shard = host_nodes(config, ids, Signing(None, config["freq"]), context=self.context)
         self.hosts.append(host)
-        for node in [*host.all_nodes, shard]:
+        for node in [*host.spun_nodes, shard]:
             self.add(node)
+        for node in host.nodes:
+            self.add(node, spin=False)
         return host
 
     def spin_until(self, condition, timeout_s):
@@ -56,7 +61,8 @@ class Graph:
 
     def destroy(self):
         for node in self.nodes:
-            self.executor.remove_node(node)
+            if node in self.spun:
+                self.executor.remove_node(node)
             node.destroy_node()
         self.executor.shutdown()
 

@@ -35,8 +35,7 @@ ARGUMENTS = {
     "freq": ("", "sampling and control frequency f, Hz (default: the scenario's)"),
     "hosts": (
         "0",
-        "drone host processes (0: one per 50 drones, at most 4 and one per CPU beside the "
-        "world's)",
+        "drone host processes (0: one per 200 drones, at most 4 and one per CPU)",
     ),
     "output": ("runs/launch", "folder for scenario.yaml and the world's trajectory.npy"),
     "key_file": ("", "the lockstep's 32-byte key (default: a new one in OUTPUT/lockstep.key)"),

@@ -18,6 +18,7 @@ one answer per host instead of one per drone halves a tick's CPU. Every
 drone is still its own node with its own signal topic.
 """
 
+import time
 from collections.abc import Callable
 from typing import Protocol
 
@@ -50,6 +51,10 @@ from stig_swarm_drone.drones import DroneGroup
 # Signed: how many signals of a drone's tick after its first a host keeps, in
 # case the first is not its field shard's (a refused one is asked for again anyway).
 LATER_SIGNALS = 8
+# How often a host takes what other writers than its shard left in its drones'
+# readers (Host.poll): an empty reader costs 0.6 us, so 1000 drones a
+# millisecond, and a process returns from its spin many times a tick.
+OTHER_WRITERS_PERIOD_S = 0.05
 
 
 class SignalSource(Protocol):
@@ -74,7 +79,9 @@ class DroneNode(Node):
         )
         self._host = host
         self._row = row
-        # Raw: its host checks the tick's signals together.
+        # Raw: its host checks the tick's signals together. The callback runs
+        # only on an executor that spins the node; the host's process does
+        # not, the host takes the reader itself (Host.take_signals).
         self.signal = self.create_subscription(
             Image, topics.SIGNAL, self._on_signal, qos.LOCKSTEP, raw=True
         )
@@ -84,15 +91,7 @@ class DroneNode(Node):
         self._host.submit(self._row, raw)
 
     def take_signals(self) -> None:
-        """Takes what the drone's reader holds now, as its callback would.
-
-        The field shard's signals are in the reader as soon as they are
-        published (Fast DDS delivers within a process in the writer's call),
-        and taking them there costs half of what the executor's dispatch of
-        each does (measured, docs/performance.md); the executor's event for
-        a message taken so finds the reader empty. Any other message still
-        comes through the callback.
-        """
+        """Takes what the drone's reader holds now, as its callback would."""
         while (taken := self._take(Image, True)) is not None:
             self._host.submit(self._row, taken[0])
 
@@ -191,11 +190,14 @@ class Host:
         self._compared = np.zeros(len(ids), dtype=bool)
         self._samples = np.zeros((len(ids), *stencil_shape(dims)))
         self.ready = Announcement(self.host_node, HOST, self.matched, self.signing, drones=ids)
+        self._next_sweep = 0.0  # when poll next takes the readers (time.monotonic)
         self._plan()
 
     @property
-    def all_nodes(self) -> list[Node]:
-        return [*self.nodes, self.host_node]
+    def spun_nodes(self) -> list[Node]:
+        """The host's nodes that its process's executor spins: not the drone
+        nodes, whose readers the host takes itself (take_signals)."""
+        return [self.host_node]
 
     def matched(self) -> bool:
         """Every endpoint of the host's own has matched its other end."""
@@ -267,7 +269,18 @@ class Host:
         return trusted is not None and trusted[row] != b"" and values.tobytes() == trusted[row]
 
     def take_signals(self, rows: list[int]) -> None:
-        """The signals the shard has just published to drones at `rows`."""
+        """The signals the shard has just published to drones at `rows`,
+        and whatever else their readers hold.
+
+        Fast DDS delivers within a process in the writer's call, so the
+        shard's signals are in the readers now. Taking them here, with the
+        drone nodes off the executor, costs half of what the executor's
+        dispatch of each does (the benchmark's line, docs/performance.md): a
+        spun reader costs an event a message even when taken at once. A
+        message from another writer (a tool that drives the drones itself,
+        or a node that is not the graph's) waits in the reader until the
+        shard's next signal to that drone or the host's next poll.
+        """
         nodes = self.nodes
         for row in rows:
             nodes[row].take_signals()
@@ -331,8 +344,16 @@ class Host:
         raise NotImplementedError
 
     def poll(self) -> None:
-        """Between spins: the readiness announcement; dropping drones that hold a tick up."""
+        """Between spins: the readiness announcement; every
+        OTHER_WRITERS_PERIOD_S, the signals that the drones' readers hold
+        from other writers than the shard; dropping drones that hold a tick
+        up."""
         self.ready.poll()
+        now = time.monotonic()
+        if now >= self._next_sweep:
+            self._next_sweep = now + OTHER_WRITERS_PERIOD_S
+            for node in self.nodes:
+                node.take_signals()
         if not self.missing or not self.signals.late():
             return
         holding = self.waiting_for & ~self.signals.has

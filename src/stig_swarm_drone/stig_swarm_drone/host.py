@@ -52,8 +52,10 @@ def run(process, args, config) -> dict:
             f"{config['drones']}"
         )
     host, shard = host_nodes(config, args.drones, process.signing)
-    for node in [*host.all_nodes, shard]:
+    for node in [*host.spun_nodes, shard]:
         process.add(node)
+    for node in host.nodes:
+        process.add(node, spin=False)
     declare_run_parameters(
         host.host_node, config, args.config, drone_range=drone_range_text(args.drones)
     )

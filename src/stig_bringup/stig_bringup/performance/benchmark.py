@@ -128,7 +128,8 @@ def echo_host(ids: range, shard: bool) -> None:
     """Drone-like nodes whose host answers with fixed poses once each of
     them has a signal; with `shard`, and a shard-like node that sends each
     of them a fixed signal whenever the world's tick comes, which the host
-    then takes at once (as the graph's hosts do)."""
+    then takes at once, its drone nodes off the executor (as the graph's
+    hosts do)."""
     import rclpy
     from sensor_msgs.msg import Image
 
@@ -153,7 +154,8 @@ def echo_host(ids: range, shard: bool) -> None:
         takes = []
         for i in ids:
             node = process.add(
-                rclpy.create_node("drone", namespace=topics.drone_namespace(i), **LEAN_NODE)
+                rclpy.create_node("drone", namespace=topics.drone_namespace(i), **LEAN_NODE),
+                spin=not shard,  # with a shard, the host takes their readers itself
             )
             subscription = node.create_subscription(
                 Image, topics.SIGNAL, lambda _raw, i=i: on_signal(i), qos.LOCKSTEP, raw=True
@@ -347,7 +349,8 @@ def in_host_signal_costs(drones: int = 500, ticks: int = 100) -> str:
     """What a tick's signals within a host cost a drone, CPU microseconds:
     a shard-like node publishes each of `drones` drone nodes a signal in the
     same process, and the drones' readers are read through the executor's
-    dispatch, or taken at once after publishing (as the graph's hosts do)."""
+    dispatch, or taken at once after publishing with the drone nodes off the
+    executor (as the graph's hosts do)."""
     import rclpy
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import Image
@@ -356,68 +359,74 @@ def in_host_signal_costs(drones: int = 500, ticks: int = 100) -> str:
     from stig_interfaces_py.runtime.publishing import raw_writer
     from stig_interfaces_py.wire import qos, topics
 
-    _in_graph_environment()
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    executor = EventsExecutor(context=context)
-    try:
-        received = [0]
+    def cost(take_at_once: bool) -> float:
+        context = rclpy.Context()
+        rclpy.init(context=context)
+        executor = EventsExecutor(context=context)
+        try:
+            received = [0]
 
-        def on_signal(_raw):
-            received[0] += 1
+            def on_signal(_raw):
+                received[0] += 1
 
-        subscriptions = []
-        for i in range(drones):
-            node = rclpy.create_node(
-                "drone", namespace=topics.drone_namespace(i), context=context, **LEAN_NODE
-            )
-            subscriptions.append(
-                node.create_subscription(Image, topics.SIGNAL, on_signal, qos.LOCKSTEP, raw=True)
-            )
-            executor.add_node(node)
-        shard = rclpy.create_node("field_shard", context=context, **LEAN_NODE)
-        executor.add_node(shard)
-        publishers = [
-            shard.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
-            for i in range(drones)
-        ]
-        writers = [raw_writer(publisher) for publisher in publishers]
-        signal = encode_stencil(np.ones((3, 3)), 0)
-        takes = [subscription.handle.take_message for subscription in subscriptions]
-        deadline = time.monotonic() + 60.0
-        while not all(publisher.get_subscription_count() for publisher in publishers):
-            if time.monotonic() > deadline:
-                raise RuntimeError("the drones' readers did not match within 60 s")
-            executor.spin_once(timeout_sec=0.01)
-
-        def tick(take_at_once: bool) -> None:
-            received[0] = 0
-            for write in writers:
-                write(signal)
-            if take_at_once:
-                for take in takes:
-                    while take(Image, True) is not None:
-                        on_signal(None)
-            deadline = time.monotonic() + 10.0
-            while received[0] < drones:
+            subscriptions = []
+            for i in range(drones):
+                node = rclpy.create_node(
+                    "drone", namespace=topics.drone_namespace(i), context=context, **LEAN_NODE
+                )
+                subscriptions.append(
+                    node.create_subscription(
+                        Image, topics.SIGNAL, on_signal, qos.LOCKSTEP, raw=True
+                    )
+                )
+                if not take_at_once:
+                    executor.add_node(node)
+            shard = rclpy.create_node("field_shard", context=context, **LEAN_NODE)
+            executor.add_node(shard)
+            publishers = [
+                shard.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
+                for i in range(drones)
+            ]
+            writers = [raw_writer(publisher) for publisher in publishers]
+            signal = encode_stencil(np.ones((3, 3)), 0)
+            takes = [subscription.handle.take_message for subscription in subscriptions]
+            deadline = time.monotonic() + 60.0
+            while not all(publisher.get_subscription_count() for publisher in publishers):
                 if time.monotonic() > deadline:
-                    raise RuntimeError("a signal within the process was lost")
-                executor.spin_once(timeout_sec=0.1)
+                    raise RuntimeError("the drones' readers did not match within 60 s")
+                executor.spin_once(timeout_sec=0.01)
 
-        costs = {}
-        for take_at_once in (False, True, False, True):
-            started = time.process_time()
-            for _ in range(ticks):
-                tick(take_at_once)
-            cost = (time.process_time() - started) / ticks / drones * 1e6
-            costs[take_at_once] = min(cost, costs.get(take_at_once, cost))
-    finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+            def tick() -> None:
+                received[0] = 0
+                for write in writers:
+                    write(signal)
+                if take_at_once:
+                    for take in takes:
+                        while take(Image, True) is not None:
+                            on_signal(None)
+                deadline = time.monotonic() + 10.0
+                while received[0] < drones:
+                    if time.monotonic() > deadline:
+                        raise RuntimeError("a signal within the process was lost")
+                    executor.spin_once(timeout_sec=0.1)
+
+            best = math.inf
+            for _ in range(2):
+                started = time.process_time()
+                for _ in range(ticks):
+                    tick()
+                best = min(best, (time.process_time() - started) / ticks / drones * 1e6)
+            return best
+        finally:
+            executor.shutdown()
+            rclpy.try_shutdown(context=context)
+
+    _in_graph_environment()
+    dispatched, taken = cost(take_at_once=False), cost(take_at_once=True)
     return (
         f"a signal within a host ({drones} drones, publish and read, CPU): "
-        f"{costs[False]:.1f} us through the executor's dispatch, {costs[True]:.1f} us taken "
-        "at once after publishing"
+        f"{dispatched:.1f} us through the executor's dispatch, {taken:.1f} us taken at once "
+        "after publishing, the drone nodes off the executor"
     )
 
 

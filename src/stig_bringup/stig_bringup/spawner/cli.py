@@ -42,8 +42,7 @@ def _what_runs(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--processes",
         type=int,
-        help="drone host processes (default: one per 50 drones, at most 4 and one per CPU "
-        "beside the world's)",
+        help="drone host processes (default: one per 200 drones, at most 4 and one per CPU)",
     )
     p.add_argument(
         "--remote-drones",
