@@ -52,8 +52,8 @@ from stig_swarm_drone.drones import DroneGroup
 # case the first is not its field shard's (a refused one is asked for again anyway).
 LATER_SIGNALS = 8
 # How often a host takes what other writers than its shard left in its drones'
-# readers (Host.poll): an empty reader costs 0.6 us, so 1000 drones a
-# millisecond, and a process returns from its spin many times a tick.
+# readers (Host.poll). Empty readers are not free: taking each of 500 at
+# every return of the spin (about 70 a second) cost a host 17% of its time.
 OTHER_WRITERS_PERIOD_S = 0.05
 
 
