@@ -9,7 +9,7 @@ import rclpy
 from rclpy.experimental import EventsExecutor
 
 from stig_interfaces_py.runtime.signing import Signing
-from stig_swarm_drone.host import host_nodes
+from stig_swarm_drone.host import host_nodes, process_nodes
 
 
 class Graph:
@@ -17,14 +17,14 @@ class Graph:
         self.context = context
         self.executor = EventsExecutor(context=context)
         self.nodes = []
-        self.spun = []  # those on the executor (not the drone nodes: their hosts take them)
+        self.spun = set()  # those on the executor (not the drone nodes: their hosts take them)
         self.hosts = []
         self.pollers = []  # what a process runs between callbacks (readiness announcements)
 
     def add(self, node, spin=True):
         self.nodes.append(node)
         if spin:
-            self.spun.append(node)
+            self.spun.add(node)
             self.executor.add_node(node)
         return node
 
@@ -35,10 +35,8 @@ class Graph:
         """A drone host of the scenario's kind, as `python -m stig_swarm_drone.host` makes it."""
         host, shard = host_nodes(config, ids, Signing(None, config["freq"]), context=self.context)
         self.hosts.append(host)
-        for node in [*host.spun_nodes, shard]:
-            self.add(node)
-        for node in host.nodes:
-            self.add(node, spin=False)
+        for node, spin in process_nodes(host, shard):
+            self.add(node, spin)
         return host
 
     def spin_until(self, condition, timeout_s):

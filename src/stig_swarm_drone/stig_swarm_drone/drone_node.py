@@ -193,12 +193,6 @@ class Host:
         self._next_sweep = 0.0  # when poll next takes the readers (time.monotonic)
         self._plan()
 
-    @property
-    def spun_nodes(self) -> list[Node]:
-        """The host's nodes that its process's executor spins: not the drone
-        nodes, whose readers the host takes itself (take_signals)."""
-        return [self.host_node]
-
     def matched(self) -> bool:
         """Every endpoint of the host's own has matched its other end."""
         return (

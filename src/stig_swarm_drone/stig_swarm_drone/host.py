@@ -17,6 +17,8 @@ the drone.
 import argparse
 import sys
 
+from rclpy.node import Node
+
 from stig_interfaces_py.model.choices import ScenarioKind
 from stig_interfaces_py.runtime.process import UsageError, declare_run_parameters, run_node_process
 from stig_interfaces_py.runtime.readiness import drone_range_text, parse_drone_range
@@ -45,6 +47,12 @@ def host_nodes(config: dict, ids, signing: Signing, **node_kwargs) -> tuple[Host
     return kind(config, ids, shard, signing, **node_kwargs), shard
 
 
+def process_nodes(host: Host, shard: FieldShard) -> list[tuple[Node, bool]]:
+    """Every node of a host's process, and whether its executor spins it:
+    not the drone nodes, whose readers the host takes itself (Host.take_signals)."""
+    return [(host.host_node, True), (shard, True), *((node, False) for node in host.nodes)]
+
+
 def run(process, args, config) -> dict:
     if args.drones.stop > config["drones"]:
         raise UsageError(
@@ -52,10 +60,8 @@ def run(process, args, config) -> dict:
             f"{config['drones']}"
         )
     host, shard = host_nodes(config, args.drones, process.signing)
-    for node in [*host.spun_nodes, shard]:
-        process.add(node)
-    for node in host.nodes:
-        process.add(node, spin=False)
+    for node, spin in process_nodes(host, shard):
+        process.add(node, spin)
     declare_run_parameters(
         host.host_node, config, args.config, drone_range=drone_range_text(args.drones)
     )
