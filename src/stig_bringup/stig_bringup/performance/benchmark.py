@@ -18,8 +18,9 @@ computation at all, on the same topics and QoS (unsigned), and the CPU time
 that costs a tick: the graph's (the world's tick to a field shard in each
 host, which sends each of its drones a fixed signal within the process; an
 answer per host), and the one before the shards (a signal from the world to
-every drone), for comparison; and times the world's kernels and the fire
-model's step alone.
+every drone), for comparison; from the ceiling and the in-process engine,
+the most the graph can run on that transport (graph_bound); and times the
+world's kernels and the fire model's step alone.
 `--codecs` measures the hand-written codecs instead (performance.codecs);
 `--signing` the signed lockstep's cost instead: the crossing through the
 graph signed and `--unsigned` at each N of --drones, interleaved, and what
@@ -336,6 +337,19 @@ def transport_ceiling(
         if world is not None:
             world.destroy()
         rclpy.try_shutdown(context=context)
+
+
+def graph_bound(
+    ceiling_rate: float, ceiling_cpu_ms: float, in_process_rate: float, hosts: int, cpus: int
+) -> float:
+    """The most ticks a second the graph can run on this transport: a tick
+    costs it at least the ceiling's messaging and the in-process engine's
+    computation, that shared out over the hosts (its wall time) and both
+    over the CPUs (their CPU time). Optimistic: the world's serial work and
+    the hosts' handling of each signal count for nothing."""
+    wall_s = 1.0 / ceiling_rate + 1.0 / (in_process_rate * hosts)
+    cpu_s = (ceiling_cpu_ms * 1e-3 + 1.0 / in_process_rate) / cpus
+    return 1.0 / max(wall_s, cpu_s)
 
 
 def mean_seconds(call, repeats: int) -> float:
@@ -779,15 +793,21 @@ def _signing(args) -> list[str]:
 def _print_report(args, rows, ceiling, mission, scaling) -> None:
     print(f"crossing scenario, f = 30 Hz, v = 10 m/s, {args.sim_time:g} s simulated per run")
     rate = print_rows(rows)
+    hosts = {n: r["processes"] for n, engine, r in rows if engine == "ros"}
     for n in args.drones:
+        in_process, graph = rate[n, "inprocess"], rate[n, "ros"]
+        bound = graph_bound(*ceiling[n, True], in_process, hosts[n], len(os.sched_getaffinity(0)))
         print(
-            f"N = {n}: in-process is {rate[n, 'inprocess'] / rate[n, 'ros']:.1f}x the "
-            f"distributed engine (the graph at {rate[n, 'ros'] / rate[n, 'inprocess']:.0%} of "
+            f"N = {n}: in-process is {in_process / graph:.1f}x the "
+            f"distributed engine (the graph at {graph / in_process:.0%} of "
             "it); the transport alone (no computation) tops out at "
             f"{ceiling[n, True][0]:.0f} ticks/s, {ceiling[n, True][1]:.1f} ms of CPU a tick "
-            f"(the graph at {rate[n, 'ros'] / ceiling[n, True][0]:.0%} of it); without the "
+            f"(the graph at {graph / ceiling[n, True][0]:.0%} of it); without the "
             f"shards (a signal from the world to every drone) {ceiling[n, False][0]:.0f} "
-            f"ticks/s, {ceiling[n, False][1]:.1f} ms"
+            f"ticks/s, {ceiling[n, False][1]:.1f} ms; on this transport the graph can run "
+            f"at most {bound:.0f} ticks/s, {bound / in_process:.0%} of in-process (its "
+            "messaging and the in-process computation on its hosts and CPUs; the graph at "
+            f"{graph / bound:.0%} of it)"
         )
     if mission:
         print(
