@@ -12,7 +12,8 @@ then the same for the first seconds of the 100-drone firefighting mission
 domain, whose fire field is four times the size, against the 100 m one;
 then the scaled crossing (side-by-side crossings of 100 drones each, so
 the density stays that of N = 100) at N = 100 to 3000 in both engines,
-with startup and peak memory per process, drawn in a plot.
+with startup and peak memory per process and the most the graph can run
+there on its transport, drawn in a plot.
 It also measures the transport's own ceiling: the same lockstep with no
 computation at all, on the same topics and QoS (unsigned), and the CPU time
 that costs a tick: the graph's (the world's tick to a field shard in each
@@ -273,13 +274,15 @@ class _CeilingWorld:
     def _on_poses(self, msg):
         self.answered[read_poses(msg, len(self.answered), 1e3)[1]] = True
 
-    def warm_up(self, timeout_s: float = 60.0) -> None:
+    def warm_up(self, hosts: list) -> None:
         """Until every host has answered once: the first messages after
-        discovery can be lost, so it asks again until they come."""
-        deadline = time.monotonic() + timeout_s
+        discovery can be lost, so it asks again until they come. A host
+        takes as long as making its nodes takes (minutes at N = 10000), but
+        must not end."""
         while not self.answered.all():
-            if time.monotonic() > deadline:
-                raise RuntimeError(f"echo hosts did not answer within {timeout_s:g} s")
+            ended = [host.exitcode for host in hosts if not host.is_alive()]
+            if ended:
+                raise RuntimeError(f"an echo host ended before answering (exit code {ended[0]})")
             self._ask()
             asked = time.monotonic()
             while not self.answered.all() and time.monotonic() - asked < self.RESEND_S:
@@ -321,7 +324,7 @@ def transport_ceiling(
     world = None
     try:
         world = _CeilingWorld(context, drones, shards)
-        world.warm_up()
+        world.warm_up(hosts)
         pids = [os.getpid()] + [host.pid for host in hosts]
         cpu_before = sum(map(cpu_seconds, pids))
         ticks, started = 0, time.perf_counter()
@@ -537,22 +540,32 @@ def process_memory(result: dict) -> dict[str, float]:
     }
 
 
-def print_scaling(rows) -> None:
+def print_scaling(rows, bounds) -> None:
     print(
         f"{'N':>5} {'engine':<11} {'ticks/s':>9} {'x real time':>11} {'startup s':>9}  "
         "peak MiB per process"
     )
+    rate = {}
     for n, engine, r in rows:
+        rate[n, engine] = ticks_per_second(r)
         memory = ", ".join(f"{kind} {mib:.0f}" for kind, mib in process_memory(r).items())
         print(
-            f"{n:>5} {engine:<11} {r['ticks'] / r['wall_time_s']:>9.1f} "
+            f"{n:>5} {engine:<11} {rate[n, engine]:>9.1f} "
             f"{r['real_time_factor']:>11.2f} {r['startup_s']:>9.2f}  {memory}"
+        )
+    for n, (bound, ceiling) in bounds.items():
+        print(
+            f"N = {n}: the graph at {rate[n, 'ros'] / rate[n, 'inprocess']:.0%} of in-process; "
+            f"on this transport (its ceiling {ceiling:.1f} ticks/s) it can run at most "
+            f"{bound:.1f} ticks/s, {bound / rate[n, 'inprocess']:.0%} of in-process (the graph "
+            f"at {rate[n, 'ros'] / bound:.0%} of it)"
         )
 
 
-def plot_scaling(rows, path: Path) -> None:
+def plot_scaling(rows, bounds, path: Path) -> None:
     """Ticks per second, startup and peak memory per process against N, for
-    each engine: rows of (N, engine, results)."""
+    each engine: rows of (N, engine, results); beside the graph's ticks per
+    second, the most its transport allows ({N: (bound, ceiling)})."""
     fig, axes = plt.subplots(1, 3, figsize=(13, 4), dpi=110)
     for engine, style in (("inprocess", "o-"), ("ros", "s-")):
         mine = sorted((n, r) for n, e, r in rows if e == engine)
@@ -571,6 +584,16 @@ def plot_scaling(rows, path: Path) -> None:
                 style,
                 label=f"{label}: {'a host' if kind == 'hosts' else kind}",
             )
+    if bounds:
+        n = sorted(bounds)
+        axes[0].plot(
+            n,
+            [bounds[k][0] for k in n],
+            "s:",
+            color="C1",
+            mfc="none",
+            label="ROS graph: the most its transport allows",
+        )
     axes[0].axhline(30.0, color="grey", lw=0.8, ls="--", label="real time at 30 Hz")
     for ax, title, unit in zip(
         axes,
@@ -707,9 +730,13 @@ def _missions(args, folder: Path, bar) -> list:
     ]
 
 
-def _scaling(args, folder: Path, bar) -> list:
-    scaling = []
+def _scaling(args, folder: Path, bar) -> tuple[list, dict]:
+    """The scaled crossing in both engines at each N, and the most the graph
+    can run there on its transport (its ceiling measured after the runs):
+    the rows, and {N: (bound ticks/s, ceiling ticks/s)}."""
+    scaling, bounds = [], {}
     for n in args.scaling_drones:
+        rate = {}
         for engine in ("inprocess", "ros"):
             bar.set_description(f"scaled crossing {engine} N={n}")
             result = run(
@@ -722,8 +749,19 @@ def _scaling(args, folder: Path, bar) -> list:
                 scaled_domain(n),
             )
             scaling.append((n, engine, result))
+            rate[engine] = ticks_per_second(result)
             bar.update()
-    return scaling
+        bar.set_description(f"transport ceiling N={n}")
+        hosts = result["processes"]
+        ceiling = transport_ceiling(n, hosts)
+        bounds[n] = (graph_bound(*ceiling, rate["inprocess"], hosts, cpu_count()), ceiling[0])
+        bar.update()
+    return scaling, bounds
+
+
+def cpu_count() -> int:
+    """The CPUs this process and the runs it starts may use."""
+    return len(os.sched_getaffinity(0))
 
 
 def signature_costs(repeats: int = 2000) -> list[str]:
@@ -796,7 +834,7 @@ def _print_report(args, rows, ceiling, mission, scaling) -> None:
     hosts = {n: r["processes"] for n, engine, r in rows if engine == "ros"}
     for n in args.drones:
         in_process, graph = rate[n, "inprocess"], rate[n, "ros"]
-        bound = graph_bound(*ceiling[n, True], in_process, hosts[n], len(os.sched_getaffinity(0)))
+        bound = graph_bound(*ceiling[n, True], in_process, hosts[n], cpu_count())
         print(
             f"N = {n}: in-process is {in_process / graph:.1f}x the "
             f"distributed engine (the graph at {graph / in_process:.0%} of "
@@ -821,13 +859,13 @@ def _print_report(args, rows, ceiling, mission, scaling) -> None:
             f"{mission_rate[100, 'ros 200 m'] / mission_rate[100, 'ros']:.0%} of its speed "
             "on the 100 m one"
         )
-    if scaling:
+    if scaling[0]:
         print(
             "scaled crossing (crossings of 100 drones side by side), f = 30 Hz, "
             f"v = 10 m/s, {args.sim_time:g} s simulated per run"
         )
-        print_scaling(scaling)
-        plot_scaling(scaling, args.plot)
+        print_scaling(*scaling)
+        plot_scaling(*scaling, args.plot)
         print(f"scaling plot: {args.plot}")
     for line in core_timings():
         print(line)
@@ -855,7 +893,7 @@ def main(argv=None) -> int:
                 print(line)
             return 0
         runs = args.repeats * (4 * len(args.drones) + (3 if args.mission_sim_time else 0))
-        runs += 2 * len(args.scaling_drones)
+        runs += 3 * len(args.scaling_drones)
         with (
             tempfile.TemporaryDirectory() as tmp,
             tqdm(total=runs, unit="run", file=sys.stderr) as bar,
