@@ -736,10 +736,10 @@ def _scaling(args, folder: Path, bar) -> tuple[list, dict]:
     the rows, and {N: (bound ticks/s, ceiling ticks/s)}."""
     scaling, bounds = [], {}
     for n in args.scaling_drones:
-        rate = {}
+        results = {}
         for engine in ("inprocess", "ros"):
             bar.set_description(f"scaled crossing {engine} N={n}")
-            result = run(
+            results[engine] = run(
                 "crossing_scaled",
                 engine,
                 n,
@@ -748,13 +748,13 @@ def _scaling(args, folder: Path, bar) -> tuple[list, dict]:
                 folder,
                 scaled_domain(n),
             )
-            scaling.append((n, engine, result))
-            rate[engine] = ticks_per_second(result)
+            scaling.append((n, engine, results[engine]))
             bar.update()
         bar.set_description(f"transport ceiling N={n}")
-        hosts = result["processes"]
+        hosts = results["ros"]["processes"]
         ceiling = transport_ceiling(n, hosts)
-        bounds[n] = (graph_bound(*ceiling, rate["inprocess"], hosts, cpu_count()), ceiling[0])
+        in_process = ticks_per_second(results["inprocess"])
+        bounds[n] = (graph_bound(*ceiling, in_process, hosts, cpu_count()), ceiling[0])
         bar.update()
     return scaling, bounds
 
