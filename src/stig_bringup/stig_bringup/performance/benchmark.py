@@ -828,7 +828,7 @@ def _signing(args) -> list[str]:
     return lines + signature_costs()
 
 
-def _print_report(args, rows, ceiling, mission, scaling) -> None:
+def _print_report(args, rows, ceiling, mission, scaling, bounds) -> None:
     print(f"crossing scenario, f = 30 Hz, v = 10 m/s, {args.sim_time:g} s simulated per run")
     rate = print_rows(rows)
     hosts = {n: r["processes"] for n, engine, r in rows if engine == "ros"}
@@ -859,13 +859,13 @@ def _print_report(args, rows, ceiling, mission, scaling) -> None:
             f"{mission_rate[100, 'ros 200 m'] / mission_rate[100, 'ros']:.0%} of its speed "
             "on the 100 m one"
         )
-    if scaling[0]:
+    if scaling:
         print(
             "scaled crossing (crossings of 100 drones side by side), f = 30 Hz, "
             f"v = 10 m/s, {args.sim_time:g} s simulated per run"
         )
-        print_scaling(*scaling)
-        plot_scaling(*scaling, args.plot)
+        print_scaling(scaling, bounds)
+        plot_scaling(scaling, bounds, args.plot)
         print(f"scaling plot: {args.plot}")
     for line in core_timings():
         print(line)
@@ -900,11 +900,11 @@ def main(argv=None) -> int:
         ):
             rows, ceiling = _crossings(args, Path(tmp), bar)
             mission = _missions(args, Path(tmp), bar)
-            scaling = _scaling(args, Path(tmp), bar)
+            scaling, bounds = _scaling(args, Path(tmp), bar)
     except RuntimeError as err:
         print(f"benchmark.py: error: {err}", file=sys.stderr)
         return 1
-    _print_report(args, rows, ceiling, mission, scaling)
+    _print_report(args, rows, ceiling, mission, scaling, bounds)
     return 0
 
 
