@@ -17,15 +17,13 @@ class Graph:
         self.context = context
         self.executor = EventsExecutor(context=context)
         self.nodes = []
-        self.spun = set()  # those on the executor (not the drone nodes: their hosts take them)
         self.hosts = []
+        self.shards = []  # each host's field shard, in the order of self.hosts
         self.pollers = []  # what a process runs between callbacks (readiness announcements)
 
-    def add(self, node, spin=True):
+    def add(self, node):
         self.nodes.append(node)
-        if spin:
-            self.spun.add(node)
-            self.executor.add_node(node)
+        self.executor.add_node(node)
         return node
 
     def node(self, name):
@@ -35,8 +33,9 @@ class Graph:
         """A drone host of the scenario's kind, as `python -m stig_swarm_drone.host` makes it."""
         host, shard = host_nodes(config, ids, Signing(None, config["freq"]), context=self.context)
         self.hosts.append(host)
-        for node, spin in process_nodes(host, shard):
-            self.add(node, spin)
+        self.shards.append(shard)
+        for node in process_nodes(host, shard):
+            self.add(node)
         return host
 
     def spin_until(self, condition, timeout_s):
@@ -59,8 +58,7 @@ class Graph:
 
     def destroy(self):
         for node in self.nodes:
-            if node in self.spun:
-                self.executor.remove_node(node)
+            self.executor.remove_node(node)
             node.destroy_node()
         self.executor.shutdown()
 

@@ -13,7 +13,7 @@ from stig_interfaces_py.runtime.readiness import HOST, Announcement
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import POSE_POINT, cloud_message, read_field, read_poses
-from stig_interfaces_py.wire.images import encode_stencil
+from stig_interfaces_py.wire.images import encode_stencil, stencil_stamp
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
 from stig_signal_world.world_node import WorldNode
 from stig_swarm_drone.drones import DroneGroup
@@ -64,6 +64,33 @@ def test_distributed_run_matches_inprocess_engine(graph):
 
 
 # Every reading and flight setting off its default at once (issue 13).
+def test_a_listener_on_a_drones_signal_topic_hears_every_tick_and_changes_nothing(graph):
+    """As `ros2 topic echo /drone_001/signal` would: the shard publishes
+    drone 1's signals through DDS while something outside its process
+    listens, and hands the others over in the process; the run is the
+    in-process engine's all the same."""
+    config = small_config()
+    listener = graph.node("listener")
+    heard = []
+    subscription = listener.create_subscription(
+        Image, topics.drone_topic(1, topics.SIGNAL), heard.append, qos.LOCKSTEP, raw=True
+    )
+    graph.host(config, range(config["drones"]))
+    shard = graph.shards[0]
+    graph.spin_until(lambda: shard.signals.outside[1], 10.0)
+    assert shard.signals.outside.tolist() == [False, True] + [False] * (config["drones"] - 2)
+    world = graph.add(WorldNode(config, context=graph.context))
+    graph.spin_until(lambda: world.done, 60.0)
+    distributed = world.summary()
+    reference = run_inprocess(config)
+    for key in ("collisions", "ticks", "mission_duration_s", "trajectory_digest"):
+        assert distributed[key] == reference[key], key
+    ticks = sorted({nanoseconds_tick(stencil_stamp(raw, 2), config["freq"]) for raw in heard})
+    assert ticks == list(range(len(ticks))) and len(ticks) > 100  # drone 1 until it landed
+    listener.destroy_subscription(subscription)
+    graph.spin_until(lambda: not shard.signals.outside.any(), 10.0)
+
+
 def test_uncertain_readings_and_point_mass_flight_through_the_graph_match_the_inprocess_engine(
     graph,
 ):

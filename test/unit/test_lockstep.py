@@ -102,3 +102,17 @@ def test_a_round_that_asked_again_does_not_stretch_the_next_ones():
         round_.take(np.array([1]))
         round_.close()
     assert round_.tick_wall_s == healthy
+
+
+def test_a_batch_of_inputs_counts_as_each_of_them_and_starts_the_hold_up_clock():
+    """A shard's signals handed over in the process come as one batch."""
+    clock = Clock()
+    collect = Collect(3, SETTINGS, clock=clock)
+    collect.add_all(np.array([0, 2]))
+    assert collect.has.tolist() == [True, False, True]
+    assert not collect.add(2) and collect.add(1)
+    clock.now += SETTINGS.hold_up_s * 1.01
+    assert collect.late()  # timed from the batch, not from the later add
+    collect.reset()
+    collect.add_all(np.array([], dtype=int))
+    assert not collect.late()

@@ -4,10 +4,15 @@ One shard node per drone host process (/field_shard_FFF_LLL, for the host's
 first and last drone) reads the world's tick on /lockstep/field (every
 asked drone's pose and flags, signed) and computes the signals of its own
 drones only, with the same RadioField the world's in-process engine uses
-(any split of the drones reads the same bits), then publishes each on the
-drone's own /drone_NNN/signal, which Fast DDS delivers within the process.
-The world sends one message a tick to each host instead of a signal to
-every drone, and the field's cost is shared out over the hosts. A drone
+(any split of the drones reads the same bits), then sends each on the
+drone's own /drone_NNN/signal. Its drones' nodes are in the same process,
+so their signals' values go to their host directly, as rclcpp's
+intra-process delivery hands a message over (runtime.publishing.
+InProcessWriters), and a drone's signal goes through DDS instead while
+something else subscribes to its topic (`ros2 topic echo
+/drone_007/signal`). The world sends one message a tick to each host
+instead of a signal to every drone, and the field's cost is shared out
+over the hosts. A drone
 node never sees the broadcast: it still subscribes to its own signal only
 (test_spawner checks this from the graph).
 
@@ -20,8 +25,9 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import Image, PointCloud2
 
+from stig_interfaces_py.model.places import stencil_shape
 from stig_interfaces_py.runtime.process import LEAN_NODE
-from stig_interfaces_py.runtime.publishing import raw_writer
+from stig_interfaces_py.runtime.publishing import InProcessWriters
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import read_field
@@ -34,8 +40,10 @@ from stig_signal_world.radio import RadioField
 class FieldShard(Node):
     """The field of drones `ids` (ascending). `on_tick(tick, data)`, if
     set, is told each tick's signal values as a signal's data holds them
-    (a row's bytes, b"" if it was not asked), before they are published;
-    `on_published(rows)`, if set, the rows whose signals were just published."""
+    (a row's bytes, b"" if it was not asked), before they are sent;
+    `deliver(tick, rows, values)` is given the signals that go to drones
+    within the process, their values (k, *stencil) (the others are
+    published through DDS, and their drones' subscriptions take them)."""
 
     def __init__(self, config: dict, ids, signing: Signing, **node_kwargs):
         ids = np.asarray(list(ids), dtype=np.int64)
@@ -44,31 +52,27 @@ class FieldShard(Node):
         self.freq = config["freq"]
         self.radio = RadioField.from_config(config)
         self.on_tick = None
-        self.on_published = None
+        self.deliver = None
         self.rejected = 0  # malformed broadcasts
         self.computed = 0  # ticks whose signals it computed for drones of its own
         self._dims = config["dimensions"]
         self._bound = 3.0 * config["domain_size"]
         self._row_of = np.full(config["drones"], -1)  # a drone id's row here, or -1
         self._row_of[ids] = np.arange(len(ids))
-        self._publishers = [
-            self.create_publisher(Image, topics.drone_topic(int(i), topics.SIGNAL), qos.LOCKSTEP)
-            for i in ids
-        ]
-        # The node destroys these publishers only once it has stopped spinning.
-        self._writers = [raw_writer(publisher) for publisher in self._publishers]
+        self.signals = InProcessWriters(
+            self, Image, [topics.drone_topic(int(i), topics.SIGNAL) for i in ids], qos.LOCKSTEP
+        )
         self.field = signing.subscription(
             self, PointCloud2, topics.LOCKSTEP_FIELD, self._on_field, qos.LOCKSTEP
         )
-        self.tick = -1  # the tick whose signals are in self._signals
+        self.tick = -1  # the tick whose signals are in self._signals and self._values
         self._signals = [b""] * len(ids)
+        self._values = np.zeros((len(ids), *stencil_shape(self._dims)))
         load_kernel()  # once the participant exists (see field.sample_stencil)
 
     def matched(self) -> bool:
         """The world's broadcast and every drone's signal have matched."""
-        return self.field.get_publisher_count() > 0 and all(
-            publisher.get_subscription_count() > 0 for publisher in self._publishers
-        )
+        return self.field.get_publisher_count() > 0 and self.signals.matched()
 
     def _on_field(self, raw: bytes) -> None:
         tick_field = read_field(raw, len(self._row_of), self._dims, self._bound)
@@ -86,12 +90,14 @@ class FieldShard(Node):
         mine = rows >= 0
         if tick > self.tick:
             self._compute(tick, stamp, ids, position, airborne, mine)
-        writers, signals = self._writers, self._signals
-        published = rows[mine & asked].tolist()
-        for row in published:
+        asked_rows = rows[mine & asked]
+        outside = self.signals.outside[asked_rows]
+        writers, signals = self.signals.writers, self._signals
+        for row in asked_rows[outside].tolist():
             writers[row](signals[row])
-        if self.on_published is not None:
-            self.on_published(published)
+        inside = asked_rows[~outside]
+        if len(inside):
+            self.deliver(tick, inside, self._values[inside])
 
     def _compute(self, tick, stamp, ids, position, airborne, mine) -> None:
         """Every signal of the shard's drones for the tick (the first of its
@@ -101,8 +107,10 @@ class FieldShard(Node):
         )
         self.tick = tick
         self.computed += bool(mine.any())
+        rows = self._row_of[ids[mine]]
+        self._values[rows] = samples
         self._signals = [b""] * len(self._signals)
-        for row, signal in zip(self._row_of[ids[mine]].tolist(), encode_stencils(samples, stamp)):
+        for row, signal in zip(rows.tolist(), encode_stencils(samples, stamp)):
             self._signals[row] = signal
         if self.on_tick is not None:
             self.on_tick(tick, [stencil_data(signal, self._dims) for signal in self._signals])

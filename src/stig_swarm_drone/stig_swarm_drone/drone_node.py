@@ -3,7 +3,9 @@ it with its next pose.
 
 A drone node never receives another drone's position: its only input is
 /drone_NNN/signal, which the field shard of its process publishes (the
-radio emulation: stig_signal_world.shard_node). Each signal is one lockstep
+radio emulation: stig_signal_world.shard_node), handing it to the drone's
+host directly while nothing outside the process subscribes to the topic
+(runtime.publishing.InProcessWriters). Each signal is one lockstep
 tick; the answer is the drone's pose one control period later. A repeated
 signal (the world asks again when an answer is late) gets the same answer,
 and never steps the drone again.
@@ -18,7 +20,6 @@ one answer per host instead of one per drone halves a tick's CPU. Every
 drone is still its own node with its own signal topic.
 """
 
-import time
 from collections.abc import Callable
 from typing import Protocol
 
@@ -51,10 +52,6 @@ from stig_swarm_drone.drones import DroneGroup
 # Signed: how many signals of a drone's tick after its first a host keeps, in
 # case the first is not its field shard's (a refused one is asked for again anyway).
 LATER_SIGNALS = 8
-# How often a host takes what other writers than its shard left in its drones'
-# readers (Host.poll). Empty readers are not free: taking each of 500 at
-# every return of the spin (about 70 a second) cost a host 17% of its time.
-OTHER_WRITERS_PERIOD_S = 0.05
 
 
 class SignalSource(Protocol):
@@ -62,10 +59,12 @@ class SignalSource(Protocol):
 
     # Set by the host: called (when signed) with each tick's signal values, a
     # row's bytes as a signal's data holds them (b"": none), before the
-    # signals are published; and with the rows whose signals it has just
-    # published.
+    # signals are sent; and with the tick, the rows and the values (k,
+    # *stencil) of the signals that it hands to drones within the process
+    # (one it publishes through DDS, because something outside the process
+    # subscribes to the topic too, comes through the drone's subscription).
     on_tick: Callable[[int, list[bytes]], None] | None
-    on_published: Callable[[list[int]], None] | None
+    deliver: Callable[[int, np.ndarray, np.ndarray], None] | None
 
     def matched(self) -> bool: ...
 
@@ -79,21 +78,16 @@ class DroneNode(Node):
         )
         self._host = host
         self._row = row
-        # Raw: its host checks the tick's signals together. The callback runs
-        # only on an executor that spins the node; the host's process does
-        # not, the host takes the reader itself (Host.take_signals).
+        # Raw: its host checks the tick's signals together. Its shard's
+        # signals mostly come in the process (Host.submit), so the reader is
+        # idle unless something outside the process listens to the topic or
+        # another writer publishes on it.
         self.signal = self.create_subscription(
             Image, topics.SIGNAL, self._on_signal, qos.LOCKSTEP, raw=True
         )
-        self._take = self.signal.handle.take_message
 
     def _on_signal(self, raw: bytes) -> None:
         self._host.submit(self._row, raw)
-
-    def take_signals(self) -> None:
-        """Takes what the drone's reader holds now, as its callback would."""
-        while (taken := self._take(Image, True)) is not None:
-            self._host.submit(self._row, taken[0])
 
     def reject(self) -> None:
         self.get_logger().error(
@@ -180,17 +174,18 @@ class Host:
         self._source = source
         if self._signed:  # unsigned, any signal is taken: no values to compare with
             source.on_tick = self.trust
-        source.on_published = self.take_signals
+        source.deliver = self.take_in_process
         # Each row's values as a signal's data holds them (b"": none).
         self._trusted: list[bytes] | None = None
         self._trusted_before: list[bytes] | None = None  # for the world's repeats of that tick
         self._later: list[list[bytes]] = [[] for _ in ids]
         self._later_rows: set[int] = set()  # the rows with any
-        # Which rows' signals were compared with the shard's values as they came.
+        # Which rows' signals were compared with the shard's values as they
+        # came, and which the shard handed over in the process (in self._samples).
         self._compared = np.zeros(len(ids), dtype=bool)
+        self._in_process = np.zeros(len(ids), dtype=bool)
         self._samples = np.zeros((len(ids), *stencil_shape(dims)))
         self.ready = Announcement(self.host_node, HOST, self.matched, self.signing, drones=ids)
-        self._next_sweep = 0.0  # when poll next takes the readers (time.monotonic)
         self._plan()
 
     def matched(self) -> bool:
@@ -233,6 +228,32 @@ class Host:
             self._later[row].append(raw)  # the first may not be the shard's
             self._later_rows.add(row)
 
+    def take_in_process(self, tick: int, rows: np.ndarray, values: np.ndarray) -> None:
+        """The shard's signals of `tick` for the drones at `rows`, handed
+        over in the process: values (k, *stencil), no message, so no
+        per-signal Python and nothing to check. They stand in for any signal
+        of those drones that came through DDS this tick (signed: refused
+        first if it is not the shard's); one of the tick before is the
+        world asking again."""
+        if tick != self.tick:
+            if tick == self.tick - 1:
+                for row in rows.tolist():
+                    self.answers.repeat(row, tick)
+            return
+        waited = self.waiting_for[rows]
+        rows, values = rows[waited], values[waited]
+        had = self.signals.has[rows]
+        if self._signed:
+            for row in rows[had & ~self._compared[rows] & ~self._in_process[rows]].tolist():
+                if stencil_data(self._raw_signals[row], self._dims) != self._trusted[row]:
+                    self.nodes[row].refuse(Refusal.BAD_SIGNATURE)
+        self._samples[rows] = values
+        self._in_process[rows] = True
+        self.signals.add_all(rows[~had])
+        self.missing -= int(np.count_nonzero(~had))
+        if self.missing == 0:
+            self._signals_in()
+
     def _other_stamp(self, row: int, raw: bytes) -> bytes | None:
         """A signal not stamped as the world stamps the tick: the world's
         repeat of the tick before (answered again), one of this tick
@@ -261,23 +282,6 @@ class Host:
         computed for the tick (or for the tick before)."""
         trusted = self._trusted_before if before else self._trusted
         return trusted is not None and trusted[row] != b"" and values.tobytes() == trusted[row]
-
-    def take_signals(self, rows: list[int]) -> None:
-        """The signals the shard has just published to drones at `rows`,
-        and whatever else their readers hold.
-
-        Fast DDS delivers within a process in the writer's call, so the
-        shard's signals are in the readers now. Taking them here, with the
-        drone nodes off the executor, costs half of what the executor's
-        dispatch of each does (the benchmark's line, docs/performance.md): a
-        spun reader costs an event a message even when taken at once. A
-        message from another writer (a tool that drives the drones itself,
-        or a node that is not the graph's) waits in the reader until the
-        shard's next signal to that drone or the host's next poll.
-        """
-        nodes = self.nodes
-        for row in rows:
-            nodes[row].take_signals()
 
     def trust(self, tick: int, data: list[bytes]) -> None:
         """The shard's signal values of a tick: kept if it is the tick in progress."""
@@ -319,17 +323,18 @@ class Host:
         values too."""
         if self._signed and self._trusted is None:
             return
-        rows = np.flatnonzero(self.waiting_for)
-        samples, well = decode_stencils([self._raw_signals[row] for row in rows], self._dims)
-        for row in rows[~well]:
-            self.nodes[row].reject()
-        if self._signed:
-            well = self._as_signed(rows, samples, well)
-        if not well.all():
-            self.signals.discard(rows[~well])
-            self.missing += int(np.count_nonzero(~well))
-            return
-        self._samples[rows] = samples
+        rows = np.flatnonzero(self.waiting_for & ~self._in_process)  # through DDS
+        if len(rows):
+            samples, well = decode_stencils([self._raw_signals[row] for row in rows], self._dims)
+            for row in rows[~well]:
+                self.nodes[row].reject()
+            if self._signed:
+                well = self._as_signed(rows, samples, well)
+            if not well.all():
+                self.signals.discard(rows[~well])
+                self.missing += int(np.count_nonzero(~well))
+                return
+            self._samples[rows] = samples
         self.taken = True
         self.advance()
 
@@ -338,16 +343,9 @@ class Host:
         raise NotImplementedError
 
     def poll(self) -> None:
-        """Between spins: the readiness announcement; every
-        OTHER_WRITERS_PERIOD_S, the signals that the drones' readers hold
-        from other writers than the shard; dropping drones that hold a tick
-        up."""
+        """Between spins: the readiness announcement; dropping drones that
+        hold a tick up."""
         self.ready.poll()
-        now = time.monotonic()
-        if now >= self._next_sweep:
-            self._next_sweep = now + OTHER_WRITERS_PERIOD_S
-            for node in self.nodes:
-                node.take_signals()
         if not self.missing or not self.signals.late():
             return
         holding = self.waiting_for & ~self.signals.has
@@ -372,6 +370,7 @@ class Host:
             self._later[row].clear()
         self._later_rows.clear()
         self._compared[:] = False
+        self._in_process[:] = False
         self._plan()
 
 

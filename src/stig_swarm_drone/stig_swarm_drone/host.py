@@ -47,10 +47,9 @@ def host_nodes(config: dict, ids, signing: Signing, **node_kwargs) -> tuple[Host
     return kind(config, ids, shard, signing, **node_kwargs), shard
 
 
-def process_nodes(host: Host, shard: FieldShard) -> list[tuple[Node, bool]]:
-    """Every node of a host's process, and whether its executor spins it:
-    not the drone nodes, whose readers the host takes itself (Host.take_signals)."""
-    return [(host.host_node, True), (shard, True), *((node, False) for node in host.nodes)]
+def process_nodes(host: Host, shard: FieldShard) -> list[Node]:
+    """Every node of a host's process."""
+    return [host.host_node, shard, *host.nodes]
 
 
 def run(process, args, config) -> dict:
@@ -60,8 +59,8 @@ def run(process, args, config) -> dict:
             f"{config['drones']}"
         )
     host, shard = host_nodes(config, args.drones, process.signing)
-    for node, spin in process_nodes(host, shard):
-        process.add(node, spin)
+    for node in process_nodes(host, shard):
+        process.add(node)
     declare_run_parameters(
         host.host_node, config, args.config, drone_range=drone_range_text(args.drones)
     )

@@ -128,15 +128,15 @@ def scaled_domain(drones: int) -> float | None:
 
 def echo_host(ids: range, shard: bool) -> None:
     """Drone-like nodes whose host answers with fixed poses once each of
-    them has a signal; with `shard`, and a shard-like node that sends each
-    of them a fixed signal whenever the world's tick comes, which the host
-    then takes at once, its drone nodes off the executor (as the graph's
-    hosts do)."""
+    them has a signal; with `shard`, and a shard-like node that gives each
+    of them a fixed signal within the process whenever the world's tick
+    comes (through DDS to a topic that something outside the process
+    subscribes to), as the graph's shards do."""
     import rclpy
     from sensor_msgs.msg import Image
 
     from stig_interfaces_py.runtime.process import LEAN_NODE, node_process
-    from stig_interfaces_py.runtime.publishing import raw_writer
+    from stig_interfaces_py.runtime.publishing import InProcessWriters
     from stig_interfaces_py.wire import qos, topics
 
     poses = np.zeros(len(ids), dtype=POSE_POINT)
@@ -153,35 +153,27 @@ def echo_host(ids: range, shard: bool) -> None:
                 signalled.clear()
                 publisher.publish(answer)
 
-        takes = []
         for i in ids:
             node = process.add(
-                rclpy.create_node("drone", namespace=topics.drone_namespace(i), **LEAN_NODE),
-                spin=not shard,  # with a shard, the host takes their readers itself
+                rclpy.create_node("drone", namespace=topics.drone_namespace(i), **LEAN_NODE)
             )
-            subscription = node.create_subscription(
+            node.create_subscription(
                 Image, topics.SIGNAL, lambda _raw, i=i: on_signal(i), qos.LOCKSTEP, raw=True
             )
-            takes.append((i, subscription.handle.take_message))
         if shard:
             node = process.add(
                 rclpy.create_node(topics.field_shard_name(ids[0], ids[-1]), **LEAN_NODE)
             )
-            writers = [
-                raw_writer(
-                    node.create_publisher(
-                        Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP
-                    )
-                )
-                for i in ids
-            ]
+            signals = InProcessWriters(
+                node, Image, [topics.drone_topic(i, topics.SIGNAL) for i in ids], qos.LOCKSTEP
+            )
             signal = encode_stencil(np.ones((3, 3)), 0)
 
             def on_field(_raw):
-                for write in writers:
-                    write(signal)
-                for i, take in takes:
-                    while take(Image, True) is not None:
+                for k, i in enumerate(ids):
+                    if signals.outside[k]:
+                        signals.writers[k](signal)
+                    else:
                         on_signal(i)
 
             node.create_subscription(
@@ -362,12 +354,12 @@ def mean_seconds(call, repeats: int) -> float:
     return (time.perf_counter() - started) / repeats
 
 
-def in_host_signal_costs(drones: int = 500, ticks: int = 100) -> str:
-    """What a tick's signals within a host cost a drone, CPU microseconds:
-    a shard-like node publishes each of `drones` drone nodes a signal in the
-    same process, and the drones' readers are read through the executor's
-    dispatch, or taken at once after publishing with the drone nodes off the
-    executor (as the graph's hosts do)."""
+def in_host_signal_cost(drones: int = 500, ticks: int = 100) -> str:
+    """What a signal published through DDS within a host costs, CPU
+    microseconds: a shard-like node publishes each of `drones` drone nodes
+    of the same process a signal, and the executor dispatches it. The
+    graph's shards hand their signals over in the process instead (a call),
+    unless something outside the process subscribes to the drone's topic."""
     import rclpy
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import Image
@@ -376,74 +368,59 @@ def in_host_signal_costs(drones: int = 500, ticks: int = 100) -> str:
     from stig_interfaces_py.runtime.publishing import raw_writer
     from stig_interfaces_py.wire import qos, topics
 
-    def cost(take_at_once: bool) -> float:
-        context = rclpy.Context()
-        rclpy.init(context=context)
-        executor = EventsExecutor(context=context)
-        try:
-            received = [0]
-
-            def on_signal(_raw):
-                received[0] += 1
-
-            subscriptions = []
-            for i in range(drones):
-                node = rclpy.create_node(
-                    "drone", namespace=topics.drone_namespace(i), context=context, **LEAN_NODE
-                )
-                subscriptions.append(
-                    node.create_subscription(
-                        Image, topics.SIGNAL, on_signal, qos.LOCKSTEP, raw=True
-                    )
-                )
-                if not take_at_once:
-                    executor.add_node(node)
-            shard = rclpy.create_node("field_shard", context=context, **LEAN_NODE)
-            executor.add_node(shard)
-            publishers = [
-                shard.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
-                for i in range(drones)
-            ]
-            writers = [raw_writer(publisher) for publisher in publishers]
-            signal = encode_stencil(np.ones((3, 3)), 0)
-            takes = [subscription.handle.take_message for subscription in subscriptions]
-            deadline = time.monotonic() + 60.0
-            while not all(publisher.get_subscription_count() for publisher in publishers):
-                if time.monotonic() > deadline:
-                    raise RuntimeError("the drones' readers did not match within 60 s")
-                executor.spin_once(timeout_sec=0.01)
-
-            def tick() -> None:
-                received[0] = 0
-                for write in writers:
-                    write(signal)
-                if take_at_once:
-                    for take in takes:
-                        while take(Image, True) is not None:
-                            on_signal(None)
-                deadline = time.monotonic() + 10.0
-                while received[0] < drones:
-                    if time.monotonic() > deadline:
-                        raise RuntimeError("a signal within the process was lost")
-                    executor.spin_once(timeout_sec=0.1)
-
-            best = math.inf
-            for _ in range(2):
-                started = time.process_time()
-                for _ in range(ticks):
-                    tick()
-                best = min(best, (time.process_time() - started) / ticks / drones * 1e6)
-            return best
-        finally:
-            executor.shutdown()
-            rclpy.try_shutdown(context=context)
-
     _in_graph_environment()
-    dispatched, taken = cost(take_at_once=False), cost(take_at_once=True)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = EventsExecutor(context=context)
+    try:
+        received = [0]
+
+        def on_signal(_raw):
+            received[0] += 1
+
+        for i in range(drones):
+            node = rclpy.create_node(
+                "drone", namespace=topics.drone_namespace(i), context=context, **LEAN_NODE
+            )
+            node.create_subscription(Image, topics.SIGNAL, on_signal, qos.LOCKSTEP, raw=True)
+            executor.add_node(node)
+        shard = rclpy.create_node("field_shard", context=context, **LEAN_NODE)
+        executor.add_node(shard)
+        publishers = [
+            shard.create_publisher(Image, topics.drone_topic(i, topics.SIGNAL), qos.LOCKSTEP)
+            for i in range(drones)
+        ]
+        writers = [raw_writer(publisher) for publisher in publishers]
+        signal = encode_stencil(np.ones((3, 3)), 0)
+        deadline = time.monotonic() + 60.0
+        while not all(publisher.get_subscription_count() for publisher in publishers):
+            if time.monotonic() > deadline:
+                raise RuntimeError("the drones' readers did not match within 60 s")
+            executor.spin_once(timeout_sec=0.01)
+
+        def tick() -> None:
+            received[0] = 0
+            for write in writers:
+                write(signal)
+            deadline = time.monotonic() + 10.0
+            while received[0] < drones:
+                if time.monotonic() > deadline:
+                    raise RuntimeError("a signal within the process was lost")
+                executor.spin_once(timeout_sec=0.1)
+
+        best = math.inf
+        for _ in range(2):
+            started = time.process_time()
+            for _ in range(ticks):
+                tick()
+            best = min(best, (time.process_time() - started) / ticks / drones * 1e6)
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
     return (
-        f"a signal within a host ({drones} drones, publish and read, CPU): "
-        f"{dispatched:.1f} us through the executor's dispatch, {taken:.1f} us taken at once "
-        "after publishing, the drone nodes off the executor"
+        f"a signal within a host through DDS ({drones} drones, publish and the executor's "
+        f"dispatch, CPU): {best:.1f} us; the shards hand theirs over in the process instead, "
+        "unless something outside it subscribes to the drone's topic"
     )
 
 
@@ -869,7 +846,7 @@ def _print_report(args, rows, ceiling, mission, scaling, bounds) -> None:
         print(f"scaling plot: {args.plot}")
     for line in core_timings():
         print(line)
-    print(in_host_signal_costs())
+    print(in_host_signal_cost())
     fire = benchmark_fire_step(200)
     print(
         f"fire model: {fire['ms_per_step']:.2f} ms per step on a {fire['grid'][0]} x "

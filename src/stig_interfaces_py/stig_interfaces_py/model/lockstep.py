@@ -150,12 +150,21 @@ class Collect:
             return False
         self.has[row] = True
         if self._first_at is None:
-            self._first_at = self.clock()
-            if self._previous_first_at is not None:
-                gap = self._first_at - self._previous_first_at
-                self.tick_wall_s += 0.1 * (gap - self.tick_wall_s)
-            self._previous_first_at = self._first_at
+            self._first_input()
         return True
+
+    def add_all(self, rows: np.ndarray) -> None:
+        """Registers the inputs of `rows`, none of which has one this tick."""
+        self.has[rows] = True
+        if self._first_at is None and len(rows):
+            self._first_input()
+
+    def _first_input(self) -> None:
+        self._first_at = self.clock()
+        if self._previous_first_at is not None:
+            gap = self._first_at - self._previous_first_at
+            self.tick_wall_s += 0.1 * (gap - self.tick_wall_s)
+        self._previous_first_at = self._first_at
 
     def discard(self, rows: np.ndarray) -> None:
         """Forgets rows' inputs (found malformed): they are waited for again."""

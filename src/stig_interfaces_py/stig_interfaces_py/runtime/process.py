@@ -57,12 +57,10 @@ class NodeProcess:
         self.interrupted = False
         self._never = Future()  # bounds each spin by its timeout alone
 
-    def add(self, node, spin: bool = True):
-        """Keeps `node` until the process ends; with `spin`, on the executor
-        (a node whose readers the process takes itself needs none)."""
+    def add(self, node):
+        """Keeps `node` on the executor until the process ends."""
         self.nodes.append(node)
-        if spin:
-            self.executor.add_node(node)
+        self.executor.add_node(node)
         return node
 
     def spin(self, until=lambda: False, between_spins=lambda: None) -> None:
