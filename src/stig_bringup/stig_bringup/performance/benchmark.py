@@ -17,8 +17,8 @@ there on its transport, drawn in a plot.
 It also measures the transport's own ceiling: the same lockstep with no
 computation at all, on the same topics and QoS (unsigned), and the CPU time
 that costs a tick: the graph's (the world's tick to a field shard in each
-host, which sends each of its drones a fixed signal within the process; an
-answer per host), and the one before the shards (a signal from the world to
+host, which hands each of its drones a fixed signal within the process as
+the shards do; an answer per host), and the one before the shards (a signal from the world to
 every drone), for comparison; from the ceiling and the in-process engine,
 the most the graph can run on that transport (graph_bound); and times the
 world's kernels and the fire model's step alone.

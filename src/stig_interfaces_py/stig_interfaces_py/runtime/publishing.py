@@ -25,18 +25,19 @@ def raw_writer(publisher: Publisher) -> Callable[[bytes], None]:
 
 
 class InProcessWriters:
-    """A publisher on each of `topic_names`, each topic's one subscriber in
-    this process, and which topics also have subscribers outside it.
+    """A publisher on each of `topic_names`, each topic with one subscriber
+    in this process, and which topics have other subscribers besides it.
 
     rclpy has no intra-process delivery of its own (rclcpp's
     use_intra_process_comms): a message to a node of the same process still
     costs a DDS publish and take, about what the in-process engine spends on
-    a drone's whole tick (docs/performance.md). A writer of these topics
-    hands a message to its subscriber in the process itself, and publishes
-    through DDS only to a topic marked in `outside` (`ros2 topic echo`, a
-    recorder, another machine's node), which its subscriber in the process
-    then takes from its reader as usual. `outside` follows the publishers'
-    matched events, so it needs an executor that spins `node`."""
+    a drone's whole tick (docs/performance.md). The owner of these writers
+    hands a message over to the subscriber in the process itself, and
+    publishes through DDS (`writers`) only to a topic marked in `outside`
+    (`ros2 topic echo`, a recorder, another machine's node), whose
+    subscriber in the process then takes it from its reader as usual.
+    `outside` follows the publishers' matched events, so it needs an
+    executor that spins `node`."""
 
     def __init__(self, node: Node, msg_type, topic_names: list[str], qos_profile):
         self.outside = np.zeros(len(topic_names), dtype=bool)
