@@ -12,9 +12,9 @@ InProcessWriters), and a drone's signal goes through DDS instead while
 something else subscribes to its topic (`ros2 topic echo
 /drone_007/signal`). The world sends one message a tick to each host
 instead of a signal to every drone, and the field's cost is shared out
-over the hosts. A drone
-node never sees the broadcast: it still subscribes to its own signal only
-(test_spawner checks this from the graph).
+over the hosts. A drone node never sees the broadcast: it still
+subscribes to its own signal only (test_spawner checks this from the
+graph).
 
 When the world asks again it sends the tick again with only the late drones
 flagged ASKED; the shard sends those drones' signals of the tick again (and
