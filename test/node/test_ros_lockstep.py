@@ -14,9 +14,11 @@ from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import POSE_POINT, cloud_message, read_field, read_poses
 from stig_interfaces_py.wire.images import encode_stencil, stencil_stamp
+from stig_interfaces_py.wire.signatures import Refusal
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
 from stig_signal_world.world_node import WorldNode
 from stig_swarm_drone.drones import DroneGroup
+from stig_swarm_drone.host import host_nodes, process_nodes
 
 UNSIGNED = Signing(None, 30.0)  # the graph's nodes in these tests run unsigned
 
@@ -63,7 +65,6 @@ def test_distributed_run_matches_inprocess_engine(graph):
         assert distributed[key] == reference[key], key
 
 
-# Every reading and flight setting off its default at once (issue 13).
 def test_a_listener_on_a_drones_signal_topic_hears_every_tick_and_changes_nothing(graph):
     """As `ros2 topic echo /drone_001/signal` would: the shard publishes
     drone 1's signals through DDS while something outside its process
@@ -91,6 +92,7 @@ def test_a_listener_on_a_drones_signal_topic_hears_every_tick_and_changes_nothin
     graph.spin_until(lambda: not shard.signals.outside.any(), 10.0)
 
 
+# Every reading and flight setting off its default at once (issue 13).
 def test_uncertain_readings_and_point_mass_flight_through_the_graph_match_the_inprocess_engine(
     graph,
 ):
@@ -143,6 +145,30 @@ def test_a_signal_that_comes_twice_within_a_tick_steps_its_drone_once(graph):
     for row in (0, 1):  # the next tick: both random streams where the reference's are
         host.submit(row, encode_stencil(samples[row], tick_nanoseconds(1, config["freq"])))
     reference.step(samples)
+    np.testing.assert_array_equal(host.drones.position, reference.position)
+
+
+def test_signed_a_signal_through_dds_that_is_not_the_shards_is_refused_when_the_shards_come(
+    graph,
+):
+    """Signed: another writer's signal for drone 0 comes before the shard
+    has computed the tick (so it is taken unchecked); the shard's values,
+    handed over in the process, replace it, it is counted as refused, and
+    the drones step on the shard's values."""
+    config = small_config()
+    signing = Signing(bytes(32), config["freq"])
+    host, shard = host_nodes(config, [0, 1], signing, context=graph.context)
+    for node in process_nodes(host, shard):
+        graph.add(node)
+    genuine = np.random.default_rng(4).uniform(0.0, 1.0, (2, 3, 3))
+    host.submit(0, encode_stencil(genuine[0] + 1.0, 0))  # not the shard's
+    assert signing.refused[Refusal.BAD_SIGNATURE] == 0
+    host.trust(0, [values.tobytes() for values in genuine])
+    host.take_in_process(0, np.array([0, 1]), genuine)
+    assert signing.refused[Refusal.BAD_SIGNATURE] == 1
+    reference = DroneGroup.from_config(config, [0, 1])
+    reference.step(genuine)
+    assert host.tick == 1
     np.testing.assert_array_equal(host.drones.position, reference.position)
 
 

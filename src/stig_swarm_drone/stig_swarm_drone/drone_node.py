@@ -79,9 +79,9 @@ class DroneNode(Node):
         self._host = host
         self._row = row
         # Raw: its host checks the tick's signals together. Its shard's
-        # signals mostly come in the process (Host.submit), so the reader is
-        # idle unless something outside the process listens to the topic or
-        # another writer publishes on it.
+        # signals come in the process (Host.take_in_process), so the reader
+        # is idle unless something else subscribes to the topic or another
+        # writer publishes on it.
         self.signal = self.create_subscription(
             Image, topics.SIGNAL, self._on_signal, qos.LOCKSTEP, raw=True
         )

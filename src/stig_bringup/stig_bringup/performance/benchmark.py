@@ -18,8 +18,8 @@ It also measures the transport's own ceiling: the same lockstep with no
 computation at all, on the same topics and QoS (unsigned), and the CPU time
 that costs a tick: the graph's (the world's tick to a field shard in each
 host, which hands each of its drones a fixed signal within the process as
-the shards do; an answer per host), and the one before the shards (a signal from the world to
-every drone), for comparison; from the ceiling and the in-process engine,
+the shards do; an answer per host), and the one before the shards (a
+signal from the world to every drone), for comparison; from the ceiling and the in-process engine,
 the most the graph can run on that transport (graph_bound); and times the
 world's kernels and the fire model's step alone.
 `--codecs` measures the hand-written codecs instead (performance.codecs);
@@ -142,23 +142,26 @@ def echo_host(ids: range, shard: bool) -> None:
     poses = np.zeros(len(ids), dtype=POSE_POINT)
     poses["drone"] = ids
     answer = encode_cloud(poses, 0)  # as a drone host sends it
-    signalled = set()
+    signalled = set()  # the rows with a signal this tick
     with node_process() as process:
         host = process.add(rclpy.create_node(topics.host_node_name(ids[0], ids[-1]), **LEAN_NODE))
         publisher = host.create_publisher(PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
 
-        def on_signal(i):
-            signalled.add(i)
+        def answer_if_all() -> None:
             if len(signalled) == len(ids):
                 signalled.clear()
                 publisher.publish(answer)
 
-        for i in ids:
+        def on_signal(row) -> None:
+            signalled.add(row)
+            answer_if_all()
+
+        for row, i in enumerate(ids):
             node = process.add(
                 rclpy.create_node("drone", namespace=topics.drone_namespace(i), **LEAN_NODE)
             )
             node.create_subscription(
-                Image, topics.SIGNAL, lambda _raw, i=i: on_signal(i), qos.LOCKSTEP, raw=True
+                Image, topics.SIGNAL, lambda _raw, row=row: on_signal(row), qos.LOCKSTEP, raw=True
             )
         if shard:
             node = process.add(
@@ -169,12 +172,12 @@ def echo_host(ids: range, shard: bool) -> None:
             )
             signal = encode_stencil(np.ones((3, 3)), 0)
 
-            def on_field(_raw):
-                for k, i in enumerate(ids):
-                    if signals.outside[k]:
-                        signals.writers[k](signal)
-                    else:
-                        on_signal(i)
+            def on_field(_raw):  # as a shard and its host: one hand-over a tick
+                outside = signals.outside
+                for row in np.flatnonzero(outside).tolist():
+                    signals.writers[row](signal)
+                signalled.update(np.flatnonzero(~outside).tolist())
+                answer_if_all()
 
             node.create_subscription(
                 PointCloud2, topics.LOCKSTEP_FIELD, on_field, qos.LOCKSTEP, raw=True
