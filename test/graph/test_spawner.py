@@ -235,14 +235,18 @@ def test_the_small_mission_in_processes_reaches_landed_and_matches_the_inprocess
         assert run[key] == reference[key], key
     assert run["resends"] == run["supervisor_resends"] == 0
     peak = run["peak_rss_mb"]
-    peaks = [peak["world"], peak["supervisor"], peak["fire"], *peak["hosts"]]
+    # The fire runs in the world's process, the supervisor in the first host's.
+    assert peak["supervisor"] == peak["hosts"][0] and "fire" not in peak
+    peaks = [peak["world"], *peak["hosts"]]
     assert all(p > 0 for p in peaks) and len(set(peaks)) > 1  # its own, not the spawner's
     assert "collisions C = " in out and "phases: initialisation 0.0 s, firefighting 3.0 s" in out
     assert (tmp_path / "mission.png").stat().st_size > 0 and not (
         tmp_path / "snapshots.npz"
     ).exists()
-    assert {"world.log", "supervisor.log", "fire.log", "host_0.log", "host_1.log"} <= {
-        p.name for p in (tmp_path / "logs").iterdir()
+    assert {p.name for p in (tmp_path / "logs").iterdir()} == {
+        "world.log",
+        "supervisor.log",
+        "host_1.log",
     }
 
 
@@ -398,29 +402,22 @@ def test_a_node_process_takes_ros_arguments_and_refuses_a_parameter_that_contrad
 def test_the_world_and_the_fire_share_a_cpu_apart_from_the_hosts_and_the_supervisor(
     spawn, tmp_path, small_mission
 ):
-    """In a real mission the world's and the fire's processes are pinned to
-    one CPU, and the drone hosts and the supervisor to the others."""
+    """In a real mission the world's process, which runs the fire too, is
+    pinned to one CPU, and the drone hosts' (the first runs the supervisor
+    too) to the others: the nodes that share a CPU share a process."""
     if len(os.sched_getaffinity(0)) < 2:
         pytest.skip("needs two CPUs")
     proc = spawn(tmp_path, "--scenario", str(small_mission), "--real-time")
     try:
         pids = {
-            name: child_running(proc, module)
-            for name, module in (
-                ("world", "stig_signal_world"),
-                ("supervisor", "stig_mission.supervisor_node"),
-                ("fire", "stig_fire_sim"),
-                ("host", "stig_swarm_drone.host"),
-            )
+            "world": child_running(proc, "--parts world,fire"),
+            "supervisor": child_running(proc, "--parts supervisor,host"),
         }
+        assert len(children(proc.pid)) == 2  # one host: the supervisor's process
         deadline = time.monotonic() + BOUND_S  # each pins itself once set up
         while True:
             cpus = {name: os.sched_getaffinity(pid) for name, pid in pids.items()}
-            if (
-                len(cpus["world"]) == 1
-                and cpus["fire"] == cpus["world"]
-                and not cpus["world"] & (cpus["host"] | cpus["supervisor"])
-            ):
+            if len(cpus["world"]) == 1 and not cpus["world"] & cpus["supervisor"]:
                 break
             assert time.monotonic() < deadline, f"not pinned apart: {cpus}"
             time.sleep(0.1)
@@ -502,18 +499,18 @@ def test_a_child_that_does_not_stop_when_asked_is_killed_and_the_run_still_ends(
     shutdown would be, is killed CHILD_STOP_TIMEOUT_S after its SIGTERM: the
     spawner ends with the others' results instead of waiting for it."""
     proc = spawn(tmp_path / "run", "--scenario", str(small_mission), "--real-time")
-    fire = child_running(proc, "stig_fire_sim")
+    world = child_running(proc, "--parts world,fire")
     clock(proc, 1.0)
-    os.kill(fire, signal.SIGSTOP)
+    os.kill(world, signal.SIGSTOP)
     try:
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=BOUND_S)
-        outlived = alive(fire)
+        outlived = alive(world)
     finally:
-        if alive(fire):  # a stopped process would not act on the SIGTERM of its parent's death
-            os.kill(fire, signal.SIGKILL)
+        if alive(world):  # a stopped process would not act on the SIGTERM of its parent's death
+            os.kill(world, signal.SIGKILL)
     assert proc.returncode == 130, err
-    assert "the fire process did not stop within 10 s of SIGTERM; killed it" in err
+    assert "the world process did not stop within 10 s of SIGTERM; killed it" in err
     assert results(tmp_path / "run")["interrupted"]
     assert not outlived
 
@@ -556,7 +553,7 @@ def test_a_drone_host_killed_mid_mission_loses_its_drones_and_the_mission_still_
     spawn, tmp_path, small_mission
 ):
     proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "2")
-    kids = wait_for_children(proc, 5)
+    kids = wait_for_children(proc, 3)  # the world and the fire, the supervisor and host 0, host 1
     victim = child_running(proc, "--drones 5-9")
     clock(proc, 10.0)  # in the firefighting phase
     os.kill(victim, signal.SIGKILL)
@@ -571,9 +568,9 @@ def test_a_drone_host_killed_mid_mission_loses_its_drones_and_the_mission_still_
 def test_a_dead_supervisor_ends_the_run_with_the_results_so_far_and_status_1(
     spawn, tmp_path, small_mission
 ):
-    proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "1")
-    kids = wait_for_children(proc, 4)
-    supervisor = child_running(proc, "stig_mission.supervisor_node")
+    proc = spawn(tmp_path, "--scenario", str(small_mission), "--processes", "2")
+    kids = wait_for_children(proc, 3)
+    supervisor = child_running(proc, "--parts supervisor,host")  # and drones 0-4
     clock(proc, 5.0)
     os.kill(supervisor, signal.SIGKILL)
     out, err = proc.communicate(timeout=BOUND_S)
@@ -677,7 +674,7 @@ def test_foreign_messages_on_the_lockstep_topics_change_nothing(
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_stops_every_process_and_keeps_the_results_so_far(spawn, tmp_path, sig, status):
     proc = spawn(tmp_path, "-n", "10", "--processes", "2", "--max-sim-time", "60", "--real-time")
-    kids = wait_for_children(proc, 5)
+    kids = wait_for_children(proc, 3)  # the world and the fire, the supervisor and host 0, host 1
     clock(proc, 1.0)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=BOUND_S)
@@ -694,7 +691,7 @@ def test_a_signal_stops_every_process_and_keeps_the_results_so_far(spawn, tmp_pa
 
 def test_a_signal_during_start_up_still_writes_results_and_stops_every_process(spawn, tmp_path):
     proc = spawn(tmp_path, "-n", "10", "--processes", "2")
-    kids = wait_for_children(proc, 5)
+    kids = wait_for_children(proc, 3)
     proc.send_signal(signal.SIGINT)  # the children are importing: before the first tick
     out, err = proc.communicate(timeout=BOUND_S)
     assert proc.returncode == 130, err
@@ -708,7 +705,7 @@ def test_a_second_graph_on_the_same_domain_is_refused_before_it_starts(spawn, tm
     first = spawn(
         tmp_path / "first", "-n", "4", "--processes", "1", "--max-sim-time", "60", "--real-time"
     )
-    wait_for_children(first, 4)  # it holds the domain's lock before it starts any child
+    wait_for_children(first, 2)  # it holds the domain's lock before it starts any child
     second = spawn(tmp_path / "second", "-n", "4")
     out, err = second.communicate(timeout=BOUND_S)
     assert second.returncode == 2

@@ -13,7 +13,7 @@ from stig_interfaces_py.runtime.readiness import HOST, Announcement
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import POSE_POINT, cloud_message, read_field, read_poses
-from stig_interfaces_py.wire.images import encode_stencil, stencil_stamp
+from stig_interfaces_py.wire.images import StencilData, encode_stencil, stencil_stamp
 from stig_interfaces_py.wire.signatures import Refusal
 from stig_interfaces_py.wire.stamps import nanoseconds_tick, tick_nanoseconds, tick_stamp
 from stig_signal_world.world_node import WorldNode
@@ -163,7 +163,7 @@ def test_signed_a_signal_through_dds_that_is_not_the_shards_is_refused_when_the_
     genuine = np.random.default_rng(4).uniform(0.0, 1.0, (2, 3, 3))
     host.submit(0, encode_stencil(genuine[0] + 1.0, 0))  # not the shard's
     assert signing.refused[Refusal.BAD_SIGNATURE] == 0
-    host.trust(0, [values.tobytes() for values in genuine])
+    host.trust(0, StencilData(genuine, [True, True]))
     host.take_in_process(0, np.array([0, 1]), genuine)
     assert signing.refused[Refusal.BAD_SIGNATURE] == 1
     reference = DroneGroup.from_config(config, [0, 1])

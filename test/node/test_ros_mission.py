@@ -60,7 +60,7 @@ def test_small_mission_through_the_graph_reaches_landed_and_matches_the_inproces
 ):
     world, supervisor, fire, _ = mission_graph(graph, small, [range(0, 4), range(4, 10)])
     graph.spin_until(lambda: world.done and supervisor.done and fire.done, 120.0)
-    distributed = {**world.summary(), **supervisor.results(), **fire.results}
+    distributed = {**world.summary(), **supervisor.results(), **fire.results()}
     reference = run_inprocess(small)
     assert (
         distributed["completed"]
@@ -100,7 +100,7 @@ def test_a_mission_with_uncertain_readings_and_point_mass_flight_matches_the_inp
     config = {**small, **{key: {**small[key], **value} for key, value in UNCERTAIN.items()}}
     world, supervisor, fire, _ = mission_graph(graph, config, [range(0, 4), range(4, 10)])
     graph.spin_until(lambda: world.done and supervisor.done and fire.done, 120.0)
-    distributed = {**world.summary(), **supervisor.results(), **fire.results}
+    distributed = {**world.summary(), **supervisor.results(), **fire.results()}
     reference = run_inprocess(config)
     assert distributed["completed"]
     for key in ("collisions", "ticks", "trajectory_digest", "phases", "water_drops"):
@@ -111,7 +111,7 @@ def test_a_3d_mission_through_the_graph_matches_the_inprocess_engine(graph, smal
     config = {**small, "dimensions": 3}
     world, supervisor, fire, _ = mission_graph(graph, config, [range(0, 4), range(4, 10)])
     graph.spin_until(lambda: world.done and supervisor.done and fire.done, 120.0)
-    distributed = {**world.summary(), **supervisor.results(), **fire.results}
+    distributed = {**world.summary(), **supervisor.results(), **fire.results()}
     reference = run_inprocess(config)
     assert distributed["completed"] and distributed["rejected"] == 0
     for key in ("collisions", "ticks", "trajectory_digest", "phases", "water_drops"):
@@ -192,12 +192,11 @@ def report_rows(drones=(0,), **values):
     return rows
 
 
-def test_the_world_asks_the_next_tick_before_the_phase_and_stops_where_the_supervisor_says(
-    graph, small
-):
-    """Tick k + 1 goes out as soon as tick k is answered; it completes only
-    once the supervisor's phase of tick k has come, and never if that phase
-    says the mission ended with tick k."""
+def test_the_world_goes_on_with_the_answers_and_stops_where_the_supervisor_says(graph, small):
+    """The world starts on the supervisor's first phase, completes each tick
+    on its answers alone (the phase is published only when it changes), and
+    stops where a phase says the mission ended: the tick after it is asked
+    and never completes."""
     config = {**small, "drones": 1}
     world = graph.add(WorldNode(config, context=graph.context))
     host = graph.node("impostor_host")
@@ -205,13 +204,15 @@ def test_the_world_asks_the_next_tick_before_the_phase_and_stops_where_the_super
     poses = host.create_publisher(PointCloud2, topics.DRONE_POSES, qos.LOCKSTEP)
     phase = supervisor.create_publisher(DiagnosticArray, topics.MISSION_PHASE, qos.PHASE)
     asked = []  # the ticks that asked drone 0
+    last_answered = 2  # as a host would without the supervisor's command of tick 3
 
     def on_field(raw):
         tick = nanoseconds_tick(read_field(raw, 1, 2, 1e3)[0], config["freq"])
         asked.append(tick)
-        pose = np.zeros(1, dtype=POSE_POINT)  # docked: where the world has it, on the ground
-        pose["x"], pose["y"] = world.world.position[0]
-        poses.publish(cloud_message(pose, tick_stamp(tick + 1, config["freq"])))
+        if tick <= last_answered:
+            pose = np.zeros(1, dtype=POSE_POINT)  # docked: where the world has it, on the ground
+            pose["x"], pose["y"] = world.world.position[0]
+            poses.publish(cloud_message(pose, tick_stamp(tick + 1, config["freq"])))
 
     field = host.create_subscription(
         PointCloud2, topics.LOCKSTEP_FIELD, on_field, qos.LOCKSTEP, raw=True
@@ -231,15 +232,15 @@ def test_the_world_asks_the_next_tick_before_the_phase_and_stops_where_the_super
             phase_message(tick_stamp(tick, config["freq"]), "firefighting", 0.0, finished)
         )
 
+    graph.spin_for(0.5)
+    assert not asked  # no tick before the first phase
     say(0, False)  # the phase the mission starts with
-    for tick in (1, 2):
-        # tick - 1 answered: tick is asked and answered before its phase came
-        graph.spin_until(lambda t=tick: world.world.tick == t and world.round.complete, 20.0)
-        assert asked[-1] == tick and world.world.tick == tick and not world.done
-        say(tick, finished=tick == 2)
+    graph.spin_until(lambda: asked and asked[-1] == 3, 20.0)
+    assert asked == [0, 1, 2, 3] and world.world.tick == 3 and not world.done
+    say(3, finished=True)  # the supervisor's decision on the reports of tick 2
     graph.spin_until(lambda: world.done, 10.0)
-    assert world.world.tick == 2 and asked[-1] == 2  # tick 2 was asked, and never completed
-    assert world.summary()["completed"] and world.summary()["ticks"] == 2
+    assert world.world.tick == 3 and asked == [0, 1, 2, 3]  # tick 3 was asked, never completed
+    assert world.summary()["completed"] and world.summary()["ticks"] == 3
 
 
 def test_the_supervisor_starts_only_once_the_hosts_the_fire_and_the_world_are_ready(graph, small):

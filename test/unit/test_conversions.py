@@ -26,12 +26,14 @@ from stig_interfaces_py.wire.clouds import (
 from stig_interfaces_py.wire.diagnostics import phase_message, read_phase
 from stig_interfaces_py.wire.images import (
     ImageCodec,
+    StencilData,
     decode_stencil,
     decode_stencils,
     decode_temperature,
     encode_stencil,
     encode_stencils,
     image_message,
+    stencil_data,
     stencil_message,
 )
 from stig_interfaces_py.wire.stamps import (
@@ -164,6 +166,21 @@ def test_stencils_encoded_together_are_each_one_encoded_alone(shape):
         stamp, decoded = decode_stencil(raw, len(shape))
         assert stamp == 123_456_789_012 and np.array_equal(decoded, v)
     assert encode_stencils(values[:0], 0) == []
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (3, 3, 3)])
+def test_stencil_data_of_values_is_that_of_their_serialized_signals(shape):
+    values = np.random.default_rng(5).random((4, *shape))
+    data = StencilData(values, [True, False, True, True])
+    values[0] = 9.0  # the values as they were given
+    signals = encode_stencils(np.random.default_rng(5).random((4, *shape)), 7)
+    dims = len(shape)
+    assert [data[row] for row in range(4)] == [
+        stencil_data(signals[0], dims),
+        b"",
+        stencil_data(signals[2], dims),
+        stencil_data(signals[3], dims),
+    ]
 
 
 def test_stencil_rows_keep_their_order():

@@ -16,7 +16,8 @@ def test_the_world_gets_a_cpu_of_its_own_when_the_hosts_leave_one(monkeypatch):
 
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 2, 5})
     assert cpu_split(1) == cpu_split(2) == ({5}, {0, 2})
-    assert child_cpus("fire", 2) == {5} and child_cpus("host_1", 2) == {0, 2}
+    assert child_cpus("world", 2) == {5} and child_cpus("host_1", 2) == {0, 2}
+    assert child_cpus("supervisor", 2) == {0, 2}  # with the first host, in its process
     assert cpu_split(3) is None and child_cpus("world", 3) is None
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {3})
     assert cpu_split(1) is None

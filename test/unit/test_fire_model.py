@@ -332,6 +332,65 @@ def test_same_steps_give_identical_fields():
     assert models[0].time == models[1].time
 
 
+def whole_grid(model: FireModel) -> FireModel:
+    """The model stepping every cell of its grid, as it did before it
+    stepped only the part of it away from ambient."""
+    model._calm_stays = False
+    return model
+
+
+def burn_and_drench(model: FireModel, ticks: int = 600) -> FireModel:
+    """The mission's steps with drops of water around the hottest cell
+    (colder than ambient, so they spread the part away from it)."""
+    rng = np.random.default_rng(7)
+    for k in range(ticks):
+        model.step(1.0 / 30.0 if k % 50 else 4.0)
+        if k % 7 == 3:
+            x, y = model.hottest()[:2]
+            size = model.params.domain_width_m
+            model.pour_water(
+                np.clip(x + rng.normal(0.0, 4.0, 3), 0.0, size),
+                np.clip(y + rng.normal(0.0, 4.0, 3), 0.0, size),
+                [2.0, 1.0, 3.0],
+                1.5,
+                290.0,
+            )
+    return model
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {},
+        {"wind_m_s": (0.3, -0.2)},
+        {"water_model": WaterModel.MASS_AVERAGE, "wind_m_s": (0.0, 0.4)},
+        {"domain_width_m": 200.0, "domain_height_m": 200.0},
+    ],
+)
+def test_stepping_the_part_away_from_ambient_gives_the_whole_grid_bits(overrides):
+    part, whole = (burn_and_drench(FireModel(fire(**overrides))) for _ in range(2))
+    whole = burn_and_drench(whole_grid(FireModel(fire(**overrides))))
+    for name in ("temperature", "fuel", "moisture"):
+        assert np.array_equal(getattr(part, name), getattr(whole, name)), name
+    assert np.any(part.temperature == part.params.ambient_temperature_k)  # a part was left out
+
+
+def test_an_ambient_whose_calm_cells_may_drift_steps_the_whole_grid():
+    # At 310.7 K the diffusion of a calm cell, -4 Ta + Ta + Ta + Ta + Ta,
+    # sums to 1e-13, not zero: leaving calm cells out could change bits.
+    assert FireModel(fire(ambient_temperature_k=310.7))._changing_window() == (
+        slice(0, 200),
+        slice(0, 200),
+    )
+    model = FireModel(
+        fire(domain_width_m=20.0, domain_height_m=20.0, ignition_points_m=((10.0, 5.0),))
+    )
+    # The ignition's disc of 2.5 m (rows 5-14, columns 15-24 of 0.5 m cells), grown by 2.
+    assert model._changing_window() == (slice(3, 17), slice(13, 27))
+    model.temperature[:] = model.params.ambient_temperature_k
+    assert model._changing_window() is None
+
+
 def test_large_step_is_split_into_equal_substeps():
     coarse, fine = FireModel(fire()), FireModel(fire())
     substeps = math.ceil(1.0 / coarse.stable_dt)

@@ -3,8 +3,10 @@
     ros2 launch stig_bringup swarm.launch.py [scenario:=firefighting] [drones:=100]
         [speed:=10] [freq:=30] [hosts:=0] [output:=runs/launch] [key_file:=PATH]
 
-It starts the processes spawn_swarm.py starts (world, drone hosts and, on the
-mission, supervisor and fire), from the same scenario resolved the same way
+It starts the nodes spawn_swarm.py starts (world, drone hosts and, on the
+mission, supervisor and fire), each executable in a process of its own (the
+spawner runs the fire in the world's process and the supervisor in the
+first host's: docs/design.md, "Processes"), from the same scenario resolved the same way
 and written to OUTPUT/scenario.yaml, so `--scenario OUTPUT/scenario.yaml`
 re-runs it with the spawner. The spawner also gathers the results, draws
 the pictures and writes the recording; under launch each process prints its

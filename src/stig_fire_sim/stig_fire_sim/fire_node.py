@@ -92,7 +92,6 @@ class FireNode(Node):
         self.done = False
         self.final_tick = None  # the mission's end, once the supervisor tells it
         self.poured_tick = None  # the tick whose drops were poured last
-        self.results = fire_results(self.model)  # after the newest drops, before the next step
         self._status_every = max(1, round(self.freq / STATUS_RATE_HZ))
         self._field_every = max(1, round(self.freq / FIELD_RATE_HZ))
         self._codec = ImageCodec(self.model.ny, self.model.nx)
@@ -196,7 +195,6 @@ class FireNode(Node):
         if len(drops):
             self.model.pour_water(x, y, mass, self.drop_radius_m, self.water_temperature_k)
         self.poured_tick = tick
-        self.results = fire_results(self.model)
         if self._is_over():
             return
         self._step_and_publish()
@@ -212,6 +210,12 @@ class FireNode(Node):
         last = self.final_tick if self.final_tick is not None else self.last_tick
         self.done = self.done or (self.poured_tick is not None and self.poured_tick >= last)
         return self.done
+
+    def results(self) -> dict:
+        """The fire's entries in the mission's results, as it stands: once
+        the mission is over, as the mission's last drops left it (it steps
+        no more)."""
+        return fire_results(self.model)
 
     def publish_status(self) -> None:
         values = self.model.status()

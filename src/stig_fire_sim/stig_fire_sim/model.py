@@ -224,10 +224,12 @@ class FireModel:
         )
         self.time = 0.0
         self.stable_dt = self._stable_dt()
-        # Scratch arrays reused by every Euler step.
-        self._tendency = np.empty((self.ny, self.nx))
-        self._excess = np.empty((self.ny, self.nx))
-        self._rate = np.empty((self.ny, self.nx))
+        # Scratch arrays reused by every Euler step (the first cells of each
+        # for a window's step).
+        self._tendency = np.empty(self.ny * self.nx)
+        self._excess = np.empty(self.ny * self.nx)
+        self._rate = np.empty(self.ny * self.nx)
+        self._calm_stays = self._ambient_stays_ambient()
         if p.ignition_points_m:
             xs, ys = np.array(p.ignition_points_m).T
             cells = self._cells_within(xs, ys, np.full(xs.shape, p.ignition_radius_m))[0]
@@ -273,16 +275,68 @@ class FireModel:
             self._euler_step(sub_dt)
         self.time += dt
 
-    def _euler_step(self, dt: float) -> None:
-        p = self.params
-        temperature, fuel = self.temperature, self.fuel
-        tendency = self._diffusion_and_advection(temperature)
+    def _ambient_stays_ambient(self) -> bool:
+        """Whether a cell at ambient temperature whose four neighbours are at
+        ambient too keeps exactly its temperature, fuel and water in a step:
+        its diffusion sums m Ta for m = -4 .. 0, exact for some Ta and not
+        for others, and it is below ignition and boiling point."""
+        ambient = self.params.ambient_temperature_k
+        calm = np.full((3, 3), ambient)
+        return ambient < WATER_BOILING_POINT_K and not np.any(
+            self._diffusion_and_advection(calm, np.empty_like(calm))
+        )
 
-        excess = np.subtract(temperature, p.ambient_temperature_k, out=self._excess)
+    def _changing_window(self) -> tuple[slice, slice] | None:
+        """The rows and columns of the cells an Euler step computes, or None
+        if no cell can change: the box of every cell away from ambient
+        temperature, grown by two cells. A cell next to the box can change,
+        so it is computed with all its neighbours; the outer ring is ambient
+        with ambient neighbours, so the box's zero-flux edge leaves it as the
+        grid would. A fire of a few hectares on a large domain steps only
+        its own part of it."""
+        if not self._calm_stays:
+            return slice(0, self.ny), slice(0, self.nx)
+        away = self.temperature != self.params.ambient_temperature_k
+        rows = np.flatnonzero(away.any(axis=1))
+        if not len(rows):
+            return None
+        cols = np.flatnonzero(away.any(axis=0))
+        return (
+            slice(max(rows[0] - 2, 0), rows[-1] + 3),
+            slice(max(cols[0] - 2, 0), cols[-1] + 3),
+        )
+
+    def _euler_step(self, dt: float) -> None:
+        window = self._changing_window()
+        if window is None:
+            return
+        # Contiguous copies, so that every ufunc runs the loops it runs on
+        # the whole grid: the same bits in the window as over the grid.
+        temperature, fuel, moisture = (
+            np.ascontiguousarray(a[window]) for a in (self.temperature, self.fuel, self.moisture)
+        )
+        scratch = (
+            a[: temperature.size].reshape(temperature.shape)
+            for a in (self._tendency, self._excess, self._rate)
+        )
+        self._euler_step_on(dt, temperature, fuel, moisture, *scratch)
+        if temperature.base is not self.temperature:  # a copy, not the grid itself
+            self.temperature[window], self.fuel[window], self.moisture[window] = (
+                temperature,
+                fuel,
+                moisture,
+            )
+
+    def _euler_step_on(self, dt, temperature, fuel, moisture, tendency, excess, rate) -> None:
+        """One Euler step of the cells of `temperature`, `fuel` and
+        `moisture` (updated in place), zero-flux at their edges."""
+        p = self.params
+        tendency = self._diffusion_and_advection(temperature, tendency)
+
+        excess = np.subtract(temperature, p.ambient_temperature_k, out=excess)
         # Fuel-weighted Arrhenius rate S exp(-B / (T - Ta)), zero below the
         # ignition temperature (where the masked ufuncs leave the zeros alone).
         burning = temperature >= p.ignition_temperature_k
-        rate = self._rate
         rate.fill(0.0)
         np.divide(-p.activation_temperature_k, excess, out=rate, where=burning)
         np.exp(rate, out=rate, where=burning)
@@ -293,22 +347,21 @@ class FireModel:
         # The tendency is a heat flux in units of the fuel layer's heat
         # capacity; water lying on a cell holds heat too, so it warms or
         # cools more slowly.
-        wet = self.moisture > 0.0
+        wet = moisture > 0.0
         if wet.any():
             capacity = self._fuel_heat_capacity_j_m2_k
-            tendency[wet] *= capacity / (
-                capacity + WATER_SPECIFIC_HEAT_J_KG_K * self.moisture[wet]
-            )
+            tendency[wet] *= capacity / (capacity + WATER_SPECIFIC_HEAT_J_KG_K * moisture[wet])
         temperature += dt * tendency
         fuel -= (dt * p.fuel_burn_rate_per_s) * rate
         if wet.any():
-            self._evaporate(wet)
+            self._evaporate(temperature, moisture, wet)
 
-    def _diffusion_and_advection(self, temperature: np.ndarray) -> np.ndarray:
-        """k lap(T) - v . grad(T) with zero-flux boundaries and upwind advection."""
+    def _diffusion_and_advection(self, temperature: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """k lap(T) - v . grad(T) with zero-flux boundaries and upwind
+        advection, written to `out`."""
         p = self.params
         t = temperature
-        lap = np.multiply(t, -4.0, out=self._tendency)
+        lap = np.multiply(t, -4.0, out=out)
         lap[:, 1:] += t[:, :-1]
         lap[:, :-1] += t[:, 1:]
         lap[1:, :] += t[:-1, :]
@@ -333,21 +386,21 @@ class FireModel:
             lap[:-1, :] -= (vy / p.cell_size_m) * (t[1:, :] - t[:-1, :])
         return lap
 
-    def _evaporate(self, wet: np.ndarray) -> None:
+    def _evaporate(self, temperature, moisture, wet: np.ndarray) -> None:
         """Latent-heat sink: the heat a wet cell holds above boiling point (in
         its fuel layer and its water) evaporates water first; what is left
         heats the cell, and the water that remains, above boiling point."""
-        water = self.moisture[wet]
+        water = moisture[wet]
         capacity = self._fuel_heat_capacity_j_m2_k + WATER_SPECIFIC_HEAT_J_KG_K * water
-        surplus_j_m2 = capacity * np.maximum(self.temperature[wet] - WATER_BOILING_POINT_K, 0.0)
+        surplus_j_m2 = capacity * np.maximum(temperature[wet] - WATER_BOILING_POINT_K, 0.0)
         evaporated = np.minimum(water, surplus_j_m2 / WATER_LATENT_HEAT_J_KG)
         boiling = evaporated > 0.0
         left = water - evaporated
-        self.moisture[wet] = left
+        moisture[wet] = left
         cooled = WATER_BOILING_POINT_K + (surplus_j_m2 - evaporated * WATER_LATENT_HEAT_J_KG) / (
             self._fuel_heat_capacity_j_m2_k + WATER_SPECIFIC_HEAT_J_KG_K * left
         )
-        self.temperature[wet] = np.where(boiling, cooled, self.temperature[wet])
+        temperature[wet] = np.where(boiling, cooled, temperature[wet])
 
     def heat_j(self, reference_k: float) -> float:
         """Sensible heat of the fuel layer and the water on it above reference_k (J)."""

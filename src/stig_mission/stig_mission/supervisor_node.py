@@ -11,9 +11,11 @@ records.REPORT_FIELDS), then, in this order:
 - publishes the tick's water drops, gathered from the reports, as one
   /fire/water_drops message (sensor_msgs/PointCloud2), empty if none: the
   fire steps on it, so it must come every tick;
-- updates the phase machine and the swarm best, and publishes /mission/phase
+- updates the phase machine and the swarm best, and, when the phase changed
+  or the mission is over, publishes /mission/phase
   (diagnostic_msgs/DiagnosticArray, stamped (k+1)/f; reliable, transient
-  local), which also tells the world and the fire when the mission is over;
+  local, so a reader that joins later gets the phase in force), which also
+  tells the world and the fire when the mission is over;
 - sends every host the /mission/command for tick k+1 (phase, swarm best,
   and one landing flag per drone; wire.tables.command_message).
 
@@ -50,7 +52,12 @@ from stig_interfaces_py.model.records import (
     DroneReports,
     report_problem,
 )
-from stig_interfaces_py.runtime.process import declare_run_parameters, run_node_process
+from stig_interfaces_py.runtime.process import (
+    Part,
+    declare_run_parameters,
+    run_node_process,
+    spin_parts,
+)
 from stig_interfaces_py.runtime.readiness import Roster
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
@@ -93,6 +100,7 @@ class SupervisorNode(Node):
         self._ambient_field = np.full(grid.shape, grid.ambient_k)
         self._fire_status = dict.fromkeys(Timeline.FIRE_STATUS_KEYS, float("nan"))
         self.record = MissionRecord(config["domain_size"], starts_and_goals(config)[0], self.freq)
+        self._phase = None  # (name, start, finished) as last published
         self._command = None  # the current tick's command, kept for asking again
         self._drops = None  # the last drops message, kept for asking again
         self._created = time.monotonic()
@@ -216,15 +224,17 @@ class SupervisorNode(Node):
         self._send_command()
 
     def _publish_phase(self, tick: int) -> None:
+        """The phase at tick `tick`, if it is not the one last published: no
+        reader needs the same phase every tick (the hosts' answers to tick
+        k + 1 already tell the world that the mission went on after tick k),
+        and a reliable message a tick, made and read as message objects, cost
+        the supervisor, the world and the fire CPU on the lockstep's path."""
         core = self.core
-        self._phase_pub.publish(
-            phase_message(
-                tick_stamp(tick, self.freq),
-                core.phase.name.lower(),
-                core.phase_start_s,
-                core.finished,
-            )
-        )
+        phase = (core.phase.name.lower(), core.phase_start_s, core.finished)
+        if phase == self._phase:
+            return
+        self._phase = phase
+        self._phase_pub.publish(phase_message(tick_stamp(tick, self.freq), *phase))
 
     def _send_command(self) -> None:
         """The command for tick self.tick: the phase, the swarm best and the
@@ -318,7 +328,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--snapshots", help="write the top views' data here (.npz) at the end")
 
 
-def run(process, args, config) -> dict:
+def start(process, args, config) -> Part:
+    """The supervisor node on `process`; its result (and the snapshots
+    written) once the mission is over."""
     node = process.add(SupervisorNode(config, signing=process.signing))
     declare_run_parameters(node, config, args.config)
     last_check = [0.0]
@@ -328,10 +340,16 @@ def run(process, args, config) -> dict:
             last_check[0] = time.monotonic()
             node.check_writers()
 
-    process.spin(until=lambda: node.done, between_spins=check_writers)
-    if args.snapshots:
-        node.record.save(args.snapshots)
-    return node.results()
+    def finish(_error) -> dict:
+        if args.snapshots:
+            node.record.save(args.snapshots)
+        return node.results()
+
+    return Part(finish, done=lambda: node.done, poll=check_writers)
+
+
+def run(process, args, config) -> dict:
+    return spin_parts(process, [start(process, args, config)])
 
 
 def main(argv=None) -> int:

@@ -14,7 +14,13 @@ import time
 import numpy as np
 
 from stig_interfaces_py.runtime.graph_lock import hold_domain_lock
-from stig_interfaces_py.runtime.process import declare_run_parameters, emit, run_node_process
+from stig_interfaces_py.runtime.process import (
+    Part,
+    declare_run_parameters,
+    emit,
+    run_node_process,
+    spin_parts,
+)
 from stig_signal_world.world_node import WorldNode
 
 PROGRESS_PERIOD_S = 0.5
@@ -42,7 +48,9 @@ def add_arguments(parser) -> None:
     )
 
 
-def run(process, args, config) -> dict:
+def start(process, args, config) -> Part:
+    """The world node on `process`, reporting its progress; its result
+    once it is done."""
     lock = hold_domain_lock()
     last_report = [0.0]
 
@@ -58,13 +66,20 @@ def run(process, args, config) -> dict:
         WorldNode(config, real_time=args.real_time, on_progress=report, signing=process.signing)
     )
     declare_run_parameters(node, config, args.config)
-    process.spin(until=lambda: node.done)
-    node.stop()
-    node.publish_metrics()
-    if args.trajectory:
-        np.save(args.trajectory, np.stack(node.world.trajectory))
-    lock.close()
-    return {**node.summary(), "first_tick_epoch": node.first_tick_wall}
+
+    def finish(_error) -> dict:
+        node.stop()
+        node.publish_metrics()
+        if args.trajectory:
+            np.save(args.trajectory, np.stack(node.world.trajectory))
+        lock.close()
+        return {**node.summary(), "first_tick_epoch": node.first_tick_wall}
+
+    return Part(finish, done=lambda: node.done)
+
+
+def run(process, args, config) -> dict:
+    return spin_parts(process, [start(process, args, config)])
 
 
 def main(argv=None) -> int:

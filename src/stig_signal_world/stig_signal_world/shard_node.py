@@ -31,7 +31,7 @@ from stig_interfaces_py.runtime.publishing import InProcessWriters
 from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import read_field
-from stig_interfaces_py.wire.images import encode_stencils, stencil_data
+from stig_interfaces_py.wire.images import StencilData, encode_stencils
 from stig_interfaces_py.wire.stamps import nanoseconds_tick
 from stig_signal_world.field import load_kernel
 from stig_signal_world.radio import RadioField
@@ -40,7 +40,7 @@ from stig_signal_world.radio import RadioField
 class FieldShard(Node):
     """The field of drones `ids` (ascending). `on_tick(tick, data)`, if
     set, is told each tick's signal values as a signal's data holds them
-    (a row's bytes, b"" if it was not asked), before they are sent;
+    (StencilData: a row's bytes, b"" if it was not asked), before they are sent;
     `deliver(tick, rows, values)` is given the signals that go to drones
     within the process, their values (k, *stencil) (the others are
     published through DDS, and their drones' subscriptions take them)."""
@@ -65,8 +65,8 @@ class FieldShard(Node):
         self.field = signing.subscription(
             self, PointCloud2, topics.LOCKSTEP_FIELD, self._on_field, qos.LOCKSTEP
         )
-        self.tick = -1  # the tick whose signals are in self._signals and self._values
-        self._signals = [b""] * len(ids)
+        self.tick = -1  # the tick whose signals are in self._values, stamped self._stamp
+        self._stamp = 0
         self._values = np.zeros((len(ids), *stencil_shape(self._dims)))
         load_kernel()  # once the participant exists (see field.sample_stencil)
 
@@ -92,9 +92,13 @@ class FieldShard(Node):
             self._compute(tick, stamp, ids, position, airborne, mine)
         asked_rows = rows[mine & asked]
         outside = self.signals.outside[asked_rows]
-        writers, signals = self.signals.writers, self._signals
-        for row in asked_rows[outside].tolist():
-            writers[row](signals[row])
+        if outside.any():
+            published = asked_rows[outside]
+            writers = self.signals.writers
+            for row, signal in zip(
+                published.tolist(), encode_stencils(self._values[published], self._stamp)
+            ):
+                writers[row](signal)
         inside = asked_rows[~outside]
         if len(inside):
             self.deliver(tick, inside, self._values[inside])
@@ -105,12 +109,11 @@ class FieldShard(Node):
         samples = self.radio.read(
             tick, ids[mine], position[mine], airborne[mine], position[airborne]
         )
-        self.tick = tick
+        self.tick, self._stamp = tick, stamp
         self.computed += bool(mine.any())
         rows = self._row_of[ids[mine]]
         self._values[rows] = samples
-        self._signals = [b""] * len(self._signals)
-        for row, signal in zip(rows.tolist(), encode_stencils(samples, stamp)):
-            self._signals[row] = signal
         if self.on_tick is not None:
-            self.on_tick(tick, [stencil_data(signal, self._dims) for signal in self._signals])
+            computed = np.zeros(len(self._values), dtype=bool)
+            computed[rows] = True
+            self.on_tick(tick, StencilData(self._values, computed))

@@ -16,10 +16,13 @@ and leaves the field.
 
 On the firefighting mission every drone that is not lost gets its signal each
 tick (docked and landed drones decide too; only airborne ones emit). The
-mission's end is the supervisor's to say, on /mission/phase: the world
-asks tick k + 1 as soon as tick k is answered, and completes it only once
-the phase of tick k has come and said the mission goes on. It takes
-/fire/status for its progress reports only.
+mission's end is the supervisor's to say, on /mission/phase (published
+when the phase changes): the world starts on its first phase, asks tick
+k + 1 as soon as tick k is answered, and stops once a phase says the
+mission ended with tick k. The answers to tick k + 1 cannot come before
+the mission went on past tick k (a host answers only with the command of
+tick k + 1, which the supervisor sends only then). It takes /fire/status
+for its progress reports only.
 """
 
 import time
@@ -250,19 +253,17 @@ class WorldNode(Node):
         self.burning_area_m2 = float(status_values(msg).get("burning_area_m2", "nan"))
 
     def _complete_if_answered(self) -> None:
-        """Completes the tick once every drone answered and, on the mission,
-        the supervisor's phase of the tick before has come, and asks the
-        next one at once: the step's collisions, /clock and the progress
-        report come while the drones compute it.
+        """Completes the tick once every drone answered, and asks the next
+        one at once: the step's collisions, /clock and the progress report
+        come while the drones compute it.
 
-        On the mission the world asks tick k + 1 before the supervisor's
-        phase of tick k has come, so that the supervisor's decision and the
-        next tick's signals, moves and fire readings run side by side. The
-        answers to it cannot come before that phase in any case (a host
-        answers only with the command of tick k + 1, which the supervisor
-        sends after the phase); if the phase says the mission ended with
-        tick k, the world stops there and tick k + 1 never completes."""
-        if self.done or (self.mission and self._phase_tick < self.world.tick):
+        On the mission the world asks tick k + 1 before the supervisor has
+        decided on tick k, so that its decision and the next tick's signals,
+        moves and fire readings run side by side; if the supervisor's phase
+        says the mission ended with tick k, the world stops there and tick
+        k + 1 never completes (no host answers it without the command of
+        tick k + 1)."""
+        if self.done:
             return
         if self._mission_over():
             self.stop()

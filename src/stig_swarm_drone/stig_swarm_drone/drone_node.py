@@ -35,6 +35,7 @@ from stig_interfaces_py.runtime.signing import Signing
 from stig_interfaces_py.wire import qos, topics
 from stig_interfaces_py.wire.clouds import POSE_POINT, encode_cloud, pose_altitude
 from stig_interfaces_py.wire.images import (
+    StencilData,
     decode_stencil,
     decode_stencils,
     stencil_data,
@@ -63,7 +64,7 @@ class SignalSource(Protocol):
     # *stencil) of the signals that it hands to drones within the process
     # (one it publishes through DDS, because something outside the process
     # subscribes to the topic too, comes through the drone's subscription).
-    on_tick: Callable[[int, list[bytes]], None] | None
+    on_tick: Callable[[int, StencilData], None] | None
     deliver: Callable[[int, np.ndarray, np.ndarray], None] | None
 
     def matched(self) -> bool: ...
@@ -176,8 +177,8 @@ class Host:
             source.on_tick = self.trust
         source.deliver = self.take_in_process
         # Each row's values as a signal's data holds them (b"": none).
-        self._trusted: list[bytes] | None = None
-        self._trusted_before: list[bytes] | None = None  # for the world's repeats of that tick
+        self._trusted: StencilData | None = None
+        self._trusted_before: StencilData | None = None  # for the world's repeats of that tick
         self._later: list[list[bytes]] = [[] for _ in ids]
         self._later_rows: set[int] = set()  # the rows with any
         # Which rows' signals were compared with the shard's values as they
@@ -283,7 +284,7 @@ class Host:
         trusted = self._trusted_before if before else self._trusted
         return trusted is not None and trusted[row] != b"" and values.tobytes() == trusted[row]
 
-    def trust(self, tick: int, data: list[bytes]) -> None:
+    def trust(self, tick: int, data: StencilData) -> None:
         """The shard's signal values of a tick: kept if it is the tick in progress."""
         if self._trusted is not None or tick != self.tick:
             return

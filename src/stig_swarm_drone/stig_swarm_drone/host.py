@@ -20,7 +20,13 @@ import sys
 from rclpy.node import Node
 
 from stig_interfaces_py.model.choices import ScenarioKind
-from stig_interfaces_py.runtime.process import UsageError, declare_run_parameters, run_node_process
+from stig_interfaces_py.runtime.process import (
+    Part,
+    UsageError,
+    declare_run_parameters,
+    run_node_process,
+    spin_parts,
+)
 from stig_interfaces_py.runtime.readiness import drone_range_text, parse_drone_range
 from stig_interfaces_py.runtime.signing import Signing
 from stig_signal_world.shard_node import FieldShard
@@ -52,7 +58,9 @@ def process_nodes(host: Host, shard: FieldShard) -> list[Node]:
     return [host.host_node, shard, *host.nodes]
 
 
-def run(process, args, config) -> dict:
+def start(process, args, config) -> Part:
+    """The host's nodes on `process`; they run until the process is
+    signalled (or a rule fails), and their result."""
     if args.drones.stop > config["drones"]:
         raise UsageError(
             f"drones {args.drones.start}-{args.drones.stop - 1} exceed the scenario's "
@@ -64,18 +72,21 @@ def run(process, args, config) -> dict:
     declare_run_parameters(
         host.host_node, config, args.config, drone_range=drone_range_text(args.drones)
     )
-    failure = {}
-    try:
-        process.spin(between_spins=host.poll)
-    except RuleFailure as err:
-        failure["failure"] = str(err)
-    return {
-        "drones": drone_range_text(args.drones),
-        "dropped": host.drones.ids[host.dropped].tolist(),
-        "field_ticks": shard.computed,
-        "field_rejected": shard.rejected,
-        **failure,
-    }
+
+    def finish(failure: RuleFailure | None) -> dict:
+        return {
+            "drones": drone_range_text(args.drones),
+            "dropped": host.drones.ids[host.dropped].tolist(),
+            "field_ticks": shard.computed,
+            "field_rejected": shard.rejected,
+            **({} if failure is None else {"failure": str(failure)}),
+        }
+
+    return Part(finish, poll=host.poll, stops=(RuleFailure,))
+
+
+def run(process, args, config) -> dict:
+    return spin_parts(process, [start(process, args, config)])
 
 
 def main(argv=None) -> int:

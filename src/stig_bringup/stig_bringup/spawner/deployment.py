@@ -52,14 +52,15 @@ def cpu_split(hosts: int) -> tuple[set[int], set[int]] | None:
     on a CPU that no drone host preempts it comes at once: on 2 cores the
     100-drone crossing ran 1.2x and the mission 1.4x as fast with one host
     and the world on a CPU of its own as with two hosts and no CPU kept
-    (docs/performance.md). On the mission the fire joins the world and the
-    supervisor goes with the hosts, which balances a tick's CPU between the
-    two sets."""
+    (docs/performance.md). On the mission the fire joins the world (in its
+    process) and the supervisor the hosts (in the first host's process),
+    which balances a tick's CPU between the two sets."""
     cpus = sorted(os.sched_getaffinity(0))
     return ({cpus[-1]}, set(cpus[:-1])) if len(cpus) > hosts else None
 
 
-LOCKSTEP_CPU_CHILDREN = ("world", "fire")
+# The world's process, which on the mission also runs the fire.
+LOCKSTEP_CPU_CHILDREN = ("world",)
 
 
 def child_cpus(name: str, hosts: int) -> set[int] | None:

@@ -30,6 +30,13 @@ from stig_interfaces_py.runtime.process import CPUS_VARIABLE
 from stig_interfaces_py.wire.signatures import Refusal
 from stig_signal_world.world import SignalWorld
 
+# The process that runs several of the graph's executables (container.py).
+CONTAINER = "stig_bringup.spawner.container"
+# What a drone host's result holds beside every process's entries
+# (stig_swarm_drone.host.start): the supervisor's process, which also hosts
+# drones, leaves them out of the run's results.
+HOST_RESULT_KEYS = ("drones", "dropped", "field_ticks", "field_rejected")
+
 CHILD_STOP_TIMEOUT_S = 10.0
 
 
@@ -109,30 +116,36 @@ class RosRun:
         self._config_file = output / "scenario.yaml"
         self._key = [] if key_file is None else ["--key-file", str(key_file)]
         self._host_ranges = host_ranges(config["drones"], processes, remote)
+        mission = ScenarioKind.of(config).mission
+        # The nodes that share a CPU share a process (container.py): on the
+        # mission the fire runs in the world's, the supervisor in the first
+        # drone host's (docs/performance.md).
         self.world = self._start(
             "world",
-            "stig_signal_world",
+            *([CONTAINER, "--parts", "world,fire"] if mission else ["stig_signal_world"]),
             "--trajectory",
             str(output / TRAJECTORY),
             *(["--real-time"] if real_time else []),
             pass_fds=(domain_lock.fileno(),),
         )
         self.reporting = [self.world]
-        if ScenarioKind.of(config).mission:
-            self.reporting += [
-                self._start(
-                    "supervisor",
-                    "stig_mission.supervisor_node",
-                    "--snapshots",
-                    str(output / SNAPSHOTS),
-                ),
-                self._start("fire", "stig_fire_sim"),
-            ]
-        self.hosts = [
-            self._start(
-                f"host_{k}", "stig_swarm_drone.host", "--drones", f"{ids.start}-{ids.stop - 1}"
+        ranges = [f"{ids.start}-{ids.stop - 1}" for ids in self._host_ranges]
+        self.hosts = []
+        if mission:
+            with_host = ["--parts", "supervisor,host", "--drones", ranges[0]] if ranges else []
+            supervisor = self._start(
+                "supervisor",
+                CONTAINER if ranges else "stig_mission.supervisor_node",
+                "--snapshots",
+                str(output / SNAPSHOTS),
+                *with_host,
             )
-            for k, ids in enumerate(self._host_ranges)
+            self.reporting.append(supervisor)
+            self.hosts += [supervisor] if ranges else []
+        self.hosts += [
+            self._start(f"host_{k}", "stig_swarm_drone.host", "--drones", drones)
+            for k, drones in enumerate(ranges)
+            if k >= len(self.hosts)
         ]
         # The live view listens to the graph; it is stopped with the hosts and reports nothing.
         self.viewers = [
@@ -141,7 +154,7 @@ class RosRun:
             )
             for host, port in ([foxglove] if foxglove else [])
         ]
-        self.children = [*self.reporting, *self.hosts, *self.viewers]
+        self.children = list(dict.fromkeys([*self.reporting, *self.hosts, *self.viewers]))
         self._ended = set()
 
     def _start(self, name: str, module: str, *extra: str, pass_fds=()) -> Child:
@@ -293,6 +306,7 @@ class RosRun:
         result.update(resends=0, first_tick_epoch=None, interrupted=bool(self.received))
         if world is not None:
             result.update(world)
+            result.pop("tick", None)  # the fire's (in the world's process on the mission)
         elif progress is not None:  # it died mid-run: what it last said
             result.update(
                 collisions=progress["collisions"],
@@ -314,7 +328,7 @@ class RosRun:
         for child in self.reporting[1:]:
             part = dict(child.result or {})
             result["interrupted"] = result["interrupted"] or part.pop("interrupted", True)
-            for key in ("tick", "peak_rss_mb"):
+            for key in ("tick", "peak_rss_mb", *(HOST_RESULT_KEYS if child in self.hosts else ())):
                 part.pop(key, None)
             result.update(part)
         refused = Counter()

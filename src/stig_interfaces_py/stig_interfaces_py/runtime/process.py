@@ -22,7 +22,9 @@ import json
 import os
 import signal
 import sys
+from collections.abc import Callable
 from contextlib import contextmanager
+from dataclasses import dataclass
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -83,6 +85,42 @@ class NodeProcess:
         while not self.interrupted and not until():
             self.executor.spin_until_future_complete(self._never, timeout_sec=SPIN_PERIOD_S)
             between_spins()
+
+
+@dataclass
+class Part:
+    """What one executable's body put on a process, so that several share
+    one (the spawner composes the nodes that share a CPU, as a ROS 2
+    component container does): `finish(error)` returns its result once the
+    spinning ended (`error`: one of `stops` that ended it, else None);
+    `done()`, if given, says when it needs the process no longer (a part
+    without it runs until the process is signalled or the others are done);
+    `poll()` runs between spins."""
+
+    finish: Callable[[BaseException | None], dict]
+    done: Callable[[], bool] | None = None
+    poll: Callable[[], None] = lambda: None
+    stops: tuple[type[BaseException], ...] = ()
+
+
+def spin_parts(process: NodeProcess, parts: list[Part]) -> dict:
+    """Spins the parts' nodes until every part that ends is done (or the
+    process is signalled, or one of their `stops` is raised), and returns
+    their results in one dict."""
+    ending = [part.done for part in parts if part.done is not None]
+    stops = tuple(error for part in parts for error in part.stops)
+    error = None
+    try:
+        process.spin(
+            until=lambda: bool(ending) and all(done() for done in ending),
+            between_spins=lambda: [part.poll() for part in parts],
+        )
+    except stops as raised:
+        error = raised
+    result = {}
+    for part in parts:
+        result.update(part.finish(error if isinstance(error, part.stops) else None))
+    return result
 
 
 def _die_with_parent() -> None:

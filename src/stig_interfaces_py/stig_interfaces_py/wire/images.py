@@ -122,6 +122,20 @@ def stencil_data(raw: bytes, dims: int = 2) -> bytes:
     return raw[_STENCILS[dims].template.fields["data"]]
 
 
+class StencilData:
+    """A tick's signal values by row, as stencil_data would take them from
+    each row's serialized signal (b"" for a row not computed), made only for
+    the rows asked: a tick of a host's signals is not serialized unless a
+    signal is published or compared."""
+
+    def __init__(self, values: np.ndarray, computed: np.ndarray):
+        self._values = np.array(values, dtype="<f8")  # an Image's data is little endian
+        self._computed = np.array(computed, dtype=bool)
+
+    def __getitem__(self, row: int) -> bytes:
+        return self._values[row].tobytes() if self._computed[row] else b""
+
+
 def decode_stencils(raws: list[bytes], dims: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """The (k, 3, 3) samples, or (k, 3, 3, 3) in 3D, of k serialized stencil
     Images, and (k,) whether each is well formed by decode_stencil's rule."""
