@@ -236,8 +236,8 @@ def test_the_small_mission_in_processes_reaches_landed_and_matches_the_inprocess
     assert run["resends"] == run["supervisor_resends"] == 0
     peak = run["peak_rss_mb"]
     # The fire runs in the world's process, the supervisor in the first host's.
-    assert peak["supervisor"] == peak["hosts"][0] and "fire" not in peak
-    peaks = [peak["world"], *peak["hosts"]]
+    assert "fire" not in peak and len(peak["hosts"]) == 1
+    peaks = [peak["world"], peak["supervisor"], *peak["hosts"]]
     assert all(p > 0 for p in peaks) and len(set(peaks)) > 1  # its own, not the spawner's
     assert "collisions C = " in out and "phases: initialisation 0.0 s, firefighting 3.0 s" in out
     assert (tmp_path / "mission.png").stat().st_size > 0 and not (

@@ -322,7 +322,9 @@ class RosRun:
         result["peak_rss_mb"] = {
             child.name: (child.result or {}).get("peak_rss_mb") for child in self.reporting
         }
-        result["peak_rss_mb"]["hosts"] = [(h.result or {}).get("peak_rss_mb") for h in self.hosts]
+        result["peak_rss_mb"]["hosts"] = [
+            (h.result or {}).get("peak_rss_mb") for h in self.hosts if h not in self.reporting
+        ]  # the supervisor's process, which hosts drones too, is under its name
         for viewer in self.viewers:
             result["peak_rss_mb"][viewer.name] = (viewer.result or {}).get("peak_rss_mb")
         for child in self.reporting[1:]:
