@@ -109,11 +109,15 @@ def spin_parts(process: NodeProcess, parts: list[Part]) -> dict:
     their results in one dict."""
     ending = [part.done for part in parts if part.done is not None]
     stops = tuple(error for part in parts for error in part.stops)
+
+    def poll() -> None:
+        for part in parts:
+            part.poll()
+
     error = None
     try:
         process.spin(
-            until=lambda: bool(ending) and all(done() for done in ending),
-            between_spins=lambda: [part.poll() for part in parts],
+            until=lambda: bool(ending) and all(done() for done in ending), between_spins=poll
         )
     except stops as raised:
         error = raised
