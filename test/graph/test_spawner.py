@@ -234,6 +234,7 @@ def test_the_small_mission_in_processes_reaches_landed_and_matches_the_inprocess
     for key in (*RUN_KEYS, "phases", "water_drops", "per_drone", "burning_area_m2"):
         assert run[key] == reference[key], key
     assert run["resends"] == run["supervisor_resends"] == 0
+    assert not {"dropped", "field_ticks", "field_rejected"} & run.keys()  # host 0's, not the run's
     peak = run["peak_rss_mb"]
     # The fire runs in the world's process, the supervisor in the first host's.
     assert "fire" not in peak and len(peak["hosts"]) == 1

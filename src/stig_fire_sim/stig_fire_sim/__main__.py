@@ -27,7 +27,7 @@ def start(process, args, config) -> Part:
     node = process.add(FireNode(config, signing=process.signing))
     declare_run_parameters(node, config, args.config)
     return Part(
-        lambda _error: {**node.results(), "tick": node.poured_tick},
+        lambda _error: node.results(),
         done=lambda: node.done,
         poll=node.ready.poll,
     )

@@ -10,8 +10,8 @@ topics are those the executables make alone, on one executor. The process
 ends once every part that ends is done (the host's part ends with the
 others), and prints one {"result": ...} with every part's entries. The
 spawner puts the nodes that share a CPU in one process: the world with the
-fire, the supervisor with the first drone host (docs/performance.md,
-"Nodes that share a CPU share a process").
+fire, the supervisor with the first drone host (docs/design.md,
+"Processes").
 """
 
 import sys

@@ -119,7 +119,7 @@ class RosRun:
         mission = ScenarioKind.of(config).mission
         # The nodes that share a CPU share a process (container.py): on the
         # mission the fire runs in the world's, the supervisor in the first
-        # drone host's (docs/performance.md).
+        # drone host's (docs/design.md, "Processes").
         self.world = self._start(
             "world",
             *([CONTAINER, "--parts", "world,fire"] if mission else ["stig_signal_world"]),
@@ -306,7 +306,6 @@ class RosRun:
         result.update(resends=0, first_tick_epoch=None, interrupted=bool(self.received))
         if world is not None:
             result.update(world)
-            result.pop("tick", None)  # the fire's (in the world's process on the mission)
         elif progress is not None:  # it died mid-run: what it last said
             result.update(
                 collisions=progress["collisions"],
@@ -330,7 +329,7 @@ class RosRun:
         for child in self.reporting[1:]:
             part = dict(child.result or {})
             result["interrupted"] = result["interrupted"] or part.pop("interrupted", True)
-            for key in ("tick", "peak_rss_mb", *(HOST_RESULT_KEYS if child in self.hosts else ())):
+            for key in ("peak_rss_mb", *(HOST_RESULT_KEYS if child in self.hosts else ())):
                 part.pop(key, None)
             result.update(part)
         refused = Counter()
